@@ -1,0 +1,6 @@
+"""One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
+
+from .doctor import doctor
+from .optics import optics
+
+COMMANDS = [optics, doctor]

@@ -2,5 +2,6 @@
 
 from .doctor import doctor
 from .optics import optics
+from .render import render
 
-COMMANDS = [optics, doctor]
+COMMANDS = [optics, render, doctor]

@@ -1,0 +1,19 @@
+"""The project's Mitsuba integrator plugins, one per module (Mitsuba's habit).
+
+``colorshift_beer_lambert``  analytic transmittance, sun, sky and single scattering, with the
+                             spectral integral looked up per sample (no wavelength sampling).
+``colorshift_channels``      wraps Mitsuba's volpath/volpathmis: samples wavelengths from the
+                             camera x filter responses and writes one AOV per image channel.
+
+Both also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same primary rays.
+"""
+
+import mitsuba as mi
+
+
+def register() -> None:
+    from .beer_lambert import BeerLambertIntegrator
+    from .channels import ChannelsIntegrator
+
+    mi.register_integrator("colorshift_beer_lambert", lambda props: BeerLambertIntegrator(props))
+    mi.register_integrator("colorshift_channels", lambda props: ChannelsIntegrator(props))

@@ -1,0 +1,111 @@
+"""Pieces both integrators share: ground truth, Snell's window, table lookups (Dr.Jit)."""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from ... import path_tables
+
+#: Ground-truth AOVs, in order: range (m, along the ray), z (m, along the camera axis), depth (m
+#: below the surface of the seen point), sun_path (m of water along the refracted sun), path
+#: (sun_path + range), normal (unit, facing the camera), object_id (1-based, 0 = nothing),
+#: valid (1 where the ray hit an object). Pixel values are averages over the pixel's samples.
+GROUND_TRUTH = ("range", "z", "depth", "sun_path", "path", "normal.X", "normal.Y", "normal.Z",
+                "object_id", "valid")
+
+WINDOW_BINS = 512
+
+
+class SceneConstants:
+    """Dr.Jit copies of what an integrator needs to know about the scene."""
+
+    def __init__(self, *, shape_ids, material_of_shape, object_of_shape, forward, to_sun, sun_travel,
+                 sun_sec, refractive_index, window_half_angle, surface_shape_id=None):
+        size = int(max(shape_ids) + 1) if len(shape_ids) else 1
+        mat = np.zeros(size, np.uint32)
+        obj = np.zeros(size, np.uint32)
+        for sid, m, o in zip(shape_ids, material_of_shape, object_of_shape):
+            mat[sid], obj[sid] = m, o
+        self.material_of_shape = mi.UInt32(mat)
+        self.object_of_shape = mi.UInt32(obj)
+        self.surface_shape_id = surface_shape_id
+        self.forward = mi.Vector3f(*[float(x) for x in forward])
+        self.to_sun = mi.Vector3f(*[float(x) for x in to_sun])
+        self.sun_travel = mi.Vector3f(*[float(x) for x in sun_travel])
+        self.sun_sec = float(sun_sec)
+        self.n = float(refractive_index)
+        self.window_half_angle = float(window_half_angle)
+        # Snell's window, sampled in theta with probability proportional to g(theta) sin(theta).
+        edges = np.linspace(0.0, self.window_half_angle, WINDOW_BINS + 1)
+        fine = np.linspace(0.0, self.window_half_angle, WINDOW_BINS * 16 + 1)
+        from ...light.surface import underwater_sky_radiance_factor
+
+        dens = underwater_sky_radiance_factor(fine, self.n) * np.sin(fine)
+        cdf = np.concatenate([[0.0], np.cumsum((dens[1:] + dens[:-1]) / 2 * np.diff(fine))])
+        mass = np.diff(np.interp(edges, fine, cdf))
+        self.window_bin_width = float(edges[1] - edges[0])
+        self.window = mi.DiscreteDistribution(mi.Float(mass.astype(np.float32)))
+        self.window_solid_angle_integral = float(2 * np.pi * cdf[-1])  # integral of g over the window
+
+    def sky_factor(self, cos_theta):
+        """T(theta_air) n^2 for a direction at cos(theta) from the zenith, 0 outside the window."""
+        n = self.n
+        sin_w = dr.safe_sqrt(1.0 - cos_theta * cos_theta)
+        sin_a = n * sin_w
+        inside = (cos_theta > 0) & (sin_a < 1.0)
+        cos_a = dr.safe_sqrt(1.0 - sin_a * sin_a)
+        cos_w = cos_theta
+        # Fresnel for air (1) -> water (n), incidence angle theta_air, transmitted theta_water.
+        rs = dr.square((cos_a - n * cos_w) / (cos_a + n * cos_w))
+        rp = dr.square((cos_w - n * cos_a) / (cos_w + n * cos_a))
+        t = 1.0 - 0.5 * (rs + rp)
+        return dr.select(inside, t * n * n, 0.0)
+
+    def sample_window(self, u1, u2):
+        """A direction in Snell's window (z up) and 1 / pdf (per steradian)."""
+        index, u_rest, pmf = self.window.sample_reuse_pmf(u1)
+        theta = (mi.Float(index) + u_rest) * self.window_bin_width
+        phi = 2 * dr.pi * u2
+        s, c = dr.sin(theta), dr.cos(theta)
+        omega = mi.Vector3f(s * dr.cos(phi), s * dr.sin(phi), c)
+        pdf = pmf / self.window_bin_width / (2 * dr.pi * dr.maximum(s, 1e-7))
+        return omega, dr.select(pmf > 0, 1.0 / pdf, 0.0)
+
+
+def path_index(path_m):
+    """Grid index and interpolation weight on sim.path_tables.PATH_GRID_M."""
+    p = dr.clip(path_m, 0.0, path_tables.PATH_MAX_M)
+    u = dr.log(1.0 + p / path_tables.PATH_SCALE_M) * ((path_tables.PATH_NODES - 1) / path_tables.U_MAX)
+    i = dr.minimum(mi.UInt32(dr.floor(u)), path_tables.PATH_NODES - 2)
+    return i, u - mi.Float(i)
+
+
+def lerp_table(table, base, i, f, active):
+    lo = dr.gather(mi.Float, table, base + i, active)
+    hi = dr.gather(mi.Float, table, base + i + 1, active)
+    return dr.fma(f, hi - lo, lo)
+
+
+def primary_hit(scene, ray, active, consts: SceneConstants):
+    """First intersection with an object (the water's boundary box, if any, does not count)."""
+    si = scene.ray_intersect(ray, active)
+    sid = dr.reinterpret_array(mi.UInt32, si.shape)
+    hit = active & si.is_valid()
+    if consts.surface_shape_id is not None:
+        hit &= sid != consts.surface_shape_id
+    return si, sid, hit
+
+
+def ground_truth(ray, si, sid, hit, consts: SceneConstants):
+    """The ground-truth AOVs of :data:`GROUND_TRUTH` for primary rays (0 where nothing is hit)."""
+    t = dr.select(hit, si.t, 0.0)
+    depth = dr.select(hit, dr.maximum(-si.p.z, 0.0), 0.0)
+    n = si.sh_frame.n
+    n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
+    sun_path = depth * consts.sun_sec
+    obj = dr.gather(mi.UInt32, consts.object_of_shape, sid, hit)
+    return [t, t * dr.dot(ray.d, consts.forward), depth, sun_path, sun_path + t,
+            dr.select(hit, n.x, 0.0), dr.select(hit, n.y, 0.0), dr.select(hit, n.z, 0.0),
+            mi.Float(obj), dr.select(hit, 1.0, 0.0)]

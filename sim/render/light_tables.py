@@ -1,0 +1,81 @@
+"""The spectral tables the ``beer-lambert`` integrator looks up (see :mod:`sim.path_tables`).
+
+For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
+
+=================  ==========  ===========================================================
+``f_sun``          (C, M, N)   sum_l W rho_m / pi E_w(l) exp(-c P): lit surface, sun
+``f_sky``          (C, M, N)   sum_l W rho_m / pi L_sky(l) exp(-c P): lit surface, sky
+``g_sky``          (C, N)      sum_l W L_sky(l) exp(-c P): the window seen through water
+``h_sun``          (C, N)      sum_l W b(l) E_w(l) exp(-c P): sunlight scattered once
+``h_sky``          (C, N)      sum_l W b(l) L_sky(l) exp(-c P): skylight scattered once
+=================  ==========  ===========================================================
+
+E_w is the refracted sun's normal irradiance, L_sky the sky radiance above the water (the
+window factor T n^2 and the phase function are applied per direction in the integrator).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import path_tables
+from ..scene.resolve import ResolvedScene
+
+PHASE_BINS = 2048
+PHASE_WAVELENGTH_NM = 550.0
+
+
+@dataclass(frozen=True, eq=False)
+class LightTables:
+    f_sun: np.ndarray
+    f_sky: np.ndarray
+    g_sky: np.ndarray
+    h_sun: np.ndarray
+    h_sky: np.ndarray
+    phase_per_sr: np.ndarray       # bin averages over cos(theta) in [-1, 1], PHASE_BINS bins
+    sampling_rate_per_m: float     # rate for sampling scattering distances
+
+    @property
+    def n_channels(self) -> int:
+        return self.f_sun.shape[0]
+
+    @property
+    def n_materials(self) -> int:
+        return self.f_sun.shape[1]
+
+
+def phase_table(resolved: ResolvedScene) -> np.ndarray:
+    """Bin-averaged phase function of the water (mixture at 550 nm), for both integrators."""
+    edges = np.linspace(-1.0, 1.0, PHASE_BINS + 1)
+    water = resolved.water
+    if not water.scatters:
+        return np.full(PHASE_BINS, 1.0 / (4 * np.pi))
+    from ..water import seawater_scattering
+
+    bw = float(np.interp(PHASE_WAVELENGTH_NM, water.wavelength_nm, water.water_scattering_per_m))
+    bp = float(np.interp(PHASE_WAVELENGTH_NM, water.wavelength_nm, water.particle_scattering_per_m))
+    mids = 0.5 * (edges[1:] + edges[:-1])
+    table = bw * seawater_scattering.phase_function_per_sr(mids)  # smooth: midpoint suffices
+    if bp > 0:
+        table = table + bp * water.particle_phase.bin_averages(edges)
+    return table / (bw + bp)
+
+
+def light_tables(resolved: ResolvedScene) -> LightTables:
+    r = resolved
+    W = r.responses.weights.reshape(-1, r.responses.weights.shape[-1])   # (C, n_l)
+    c = r.water.attenuation_per_m
+    b = r.water.scattering_per_m
+    e_w = r.illumination.sun_underwater_irradiance_w_m2_nm
+    l_sky = r.illumination.sky_radiance_w_m2_sr_nm
+    rho = r.reflectance
+    f_sun = path_tables.path_integrals(W, c, rho * e_w / np.pi)
+    f_sky = path_tables.path_integrals(W, c, rho * l_sky / np.pi)
+    g = path_tables.path_integrals(W, c, np.stack([l_sky, b * e_w, b * l_sky]))
+    used = np.any(W > 0, axis=0)
+    rate = float(np.min(c[used]))
+    return LightTables(f_sun.astype(np.float32), f_sky.astype(np.float32), g[:, 0].astype(np.float32),
+                       g[:, 1].astype(np.float32), g[:, 2].astype(np.float32),
+                       phase_table(r).astype(np.float32), rate)

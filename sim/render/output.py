@@ -1,0 +1,149 @@
+"""The files of ``colorshift render``, written atomically.
+
+Everything goes into a temporary folder beside ``out`` and is renamed into place only when
+complete, so an error or an interruption leaves nothing half-written in ``out``.
+
+Files (``<f>`` for each filter; the first filter's images are also ``filtered.*``):
+
+==========================  =========================================================
+``unfiltered.exr``          linear camera RGB, float32 (W m^-2 sr^-1, sensitivity-weighted)
+``filtered.exr``            the first filter's linear image; ``filtered-<f>.exr`` each filter
+``unfiltered.png``          after the ISP (``.jpg`` when isp.jpeg_quality > 0; 16-bit PNG
+``filtered.png``            above 8 bits); ``filtered-<f>.png`` each filter
+``ground_truth.exr``        range, z, depth, sun_path, path (m), normal.X/Y/Z, object_id, valid
+``meta.json``               resolved scene, seeds, versions, variant, timings, ISP per image
+==========================  =========================================================
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import imageio
+from ..camera.isp import process_pair
+from ..errors import InputError
+from .render import RenderResult
+
+SCHEMA = "colorshift.render/1"
+
+
+def versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in ("colorshift", "mitsuba", "drjit", "numpy", "colour-science", "jerlov", "trimesh"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            out[pkg] = "unknown"
+    return out
+
+
+def image_files(filters: list[str], jpeg: bool) -> dict[str, dict[str, str]]:
+    """File names of each image: {"unfiltered": {...}, "filtered": {...}, "filtered-<f>": {...}}."""
+    ext = "jpg" if jpeg else "png"
+    out = {"unfiltered": {"linear_file": "unfiltered.exr", "file": f"unfiltered.{ext}", "filter": "none"}}
+    for i, f in enumerate(filters):
+        key = f"filtered-{Path(f).stem if f.lower().endswith('.csv') else f}"
+        out[key] = {"linear_file": f"{key}.exr", "file": f"{key}.{ext}", "filter": f}
+        if i == 0:
+            out["filtered"] = {"linear_file": "filtered.exr", "file": f"filtered.{ext}", "filter": f}
+    return out
+
+
+def build_meta(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int) -> dict:
+    r = result.resolved
+    spec = r.spec
+    cam = spec["camera"]
+    legend = {str(i + 1): {"kind": o["kind"], "name": o["name"]} for i, o in enumerate(spec["objects"])}
+    images = image_files(cam["filters"], bool(spec["isp"]["jpeg_quality"]))
+    for key, info in images.items():
+        info.update(isp_meta[info["filter"] if info["filter"] != "none" else "none"])
+    return {
+        "schema": SCHEMA,
+        "scene": spec,
+        "camera": {"depth_m": cam["depth_m"], "range_m": cam["range_m"], "pitch_deg": cam["pitch_deg"],
+                   "yaw_deg": cam["yaw_deg"], "fov_deg": cam["fov_deg"], "width": cam["width"],
+                   "height": cam["height"], "sensitivity": cam["sensitivity"],
+                   "origin_m": r.pose.origin.tolist(), "forward": r.pose.forward.tolist(), "up": r.pose.up.tolist()},
+        "filters": list(cam["filters"]),
+        "water": r.water.describe(),
+        "sun": {"enabled": spec["sun"]["enabled"], "zenith_deg": spec["sun"]["zenith_deg"],
+                "azimuth_deg": spec["sun"]["azimuth_deg"]},
+        "sky": {"enabled": spec["sky"]["enabled"], "radiance_560_w_m2_sr_nm": spec["sky"]["radiance_560_w_m2_sr_nm"]},
+        "illumination": r.illumination.describe(),
+        "isp": {**r.isp.describe(), "seed": isp_seed},
+        "images": images,
+        "ground_truth": {"file": "ground_truth.exr", "channels": ["range", "z", "depth", "sun_path", "path",
+                                                                   "normal.X", "normal.Y", "normal.Z",
+                                                                   "object_id", "valid"],
+                         "units": "m for range, z, depth, sun_path, path; unit vector for normal; "
+                                  "object_id 1-based (0 = nothing), pixel averages of the samples"},
+        "objects": legend,
+        "materials": list(r.material_names),
+        "render": {"integrator": result.integrator, "variant": result.variant, "spp": result.spp,
+                   "seed": result.seed, "passes": result.passes},
+        "timings_s": result.timings_s,
+        "versions": versions(),
+    }
+
+
+def process(result: RenderResult):
+    """Run the ISP on every image of a render; returns (processed by filter name, isp meta, seed)."""
+    r = result.resolved
+    isp_seed = r.spec["isp"]["seed"] if r.spec["isp"]["seed"] is not None else result.seed
+    filtered = {f: result.linear[f] for f in r.responses.image_names[1:]}
+    u, fs = process_pair(result.linear["none"], filtered, r.isp, seed=isp_seed)
+    processed = {"none": u, **fs}
+    return processed, {k: v.meta() for k, v in processed.items()}, isp_seed
+
+
+def write_render(result: RenderResult, out_dir, *, overwrite: bool = False) -> Path:
+    """Write every file of a render to ``out_dir`` atomically; returns the folder."""
+    out = Path(out_dir)
+    if out.exists() and any(out.iterdir()) and not overwrite:
+        raise InputError(f"output folder {out} exists and is not empty; choose another or pass --overwrite")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    processed, isp_meta, isp_seed = process(result)
+    meta = build_meta(result, isp_meta, isp_seed)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    try:
+        for key, info in meta["images"].items():
+            name = info["filter"]
+            imageio.write_exr_rgb(tmp / info["linear_file"], result.linear[name])
+            img = processed[name]
+            if img.jpeg_bytes is not None:
+                imageio.write_bytes(tmp / info["file"], img.jpeg_bytes)
+            else:
+                imageio.write_png(tmp / info["file"], np.asarray(img.pixels))
+        imageio.write_exr(tmp / "ground_truth.exr", result.ground_truth)
+        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+        if out.exists():
+            old = out.with_name(f".{out.name}.old")
+            if old.exists():
+                shutil.rmtree(old)
+            os.replace(out, old)
+            os.replace(tmp, out)
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"not JSON serialisable: {type(x)}")

@@ -1,0 +1,57 @@
+"""Choosing and activating a Mitsuba variant.
+
+``auto`` picks ``cuda_ad_spectral`` when Dr.Jit finds a CUDA device, else ``llvm_ad_spectral``
+when an LLVM >= 16 runtime exists (:mod:`sim.llvm`), else ``scalar_spectral`` with one warning
+line: the scalar variant runs the project's Python integrators one ray at a time, so it is slow.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .. import llvm
+from ..errors import InputError, check_choice
+
+VARIANTS = ("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")
+_ACTIVE: str | None = None
+
+
+def _has_cuda() -> bool:
+    try:
+        import drjit as dr
+
+        return bool(dr.has_backend(dr.JitBackend.CUDA))
+    except Exception:  # no driver, no device: Dr.Jit raises various errors
+        return False
+
+
+def choose_variant(name: str = "auto") -> str:
+    check_choice(name, VARIANTS, name="Mitsuba variant")
+    status = llvm.status()
+    if name == "auto":
+        if _has_cuda():
+            return "cuda_ad_spectral"
+        if status.usable:
+            return "llvm_ad_spectral"
+        print(f"colorshift: warning: {status.describe()}", file=sys.stderr)
+        return "scalar_spectral"
+    if name == "llvm_ad_spectral" and not status.usable:
+        raise InputError(f"variant llvm_ad_spectral is unavailable: {status.describe()}")
+    if name == "cuda_ad_spectral" and not _has_cuda():
+        raise InputError("variant cuda_ad_spectral is unavailable: Dr.Jit finds no CUDA device")
+    return name
+
+
+def use_variant(name: str = "auto") -> str:
+    """Activate a variant (and register the project's plugins for it); returns its name."""
+    global _ACTIVE
+    variant = choose_variant(name)
+    import mitsuba as mi
+
+    if _ACTIVE != variant:
+        mi.set_variant(variant)
+        from .integrators import register
+
+        register()
+        _ACTIVE = variant
+    return variant

@@ -1,0 +1,140 @@
+"""From a checked scene dict to everything the renderer and the analytic model need."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..camera.isp import ISPSettings
+from ..camera.response import ImageResponses, image_responses
+from ..camera.sensitivities import Camera, camera as camera_by_name
+from ..errors import InputError
+from ..light.illumination import Illumination, illumination
+from ..water.body import WaterBody, water_body
+from . import geometry, materials
+
+
+@dataclass(frozen=True, eq=False)
+class CameraPose:
+    origin: np.ndarray      # m, world
+    forward: np.ndarray     # unit
+    up: np.ndarray          # unit
+    fov_deg: float          # horizontal
+    width: int
+    height: int
+
+    def ray_directions(self, *, jitter=None) -> np.ndarray:
+        """Unit ray directions through pixel centres (H x W x 3), pinhole model."""
+        right = np.cross(self.forward, self.up)
+        right /= np.linalg.norm(right)
+        up = np.cross(right, self.forward)
+        tan_x = np.tan(np.radians(self.fov_deg) / 2)
+        tan_y = tan_x * self.height / self.width
+        u = (np.arange(self.width) + 0.5) / self.width * 2 - 1
+        v = 1 - (np.arange(self.height) + 0.5) / self.height * 2
+        U, V = np.meshgrid(u, v)
+        d = self.forward + U[..., None] * tan_x * right + V[..., None] * tan_y * up
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+@dataclass(frozen=True, eq=False)
+class SceneMesh:
+    part: geometry.Part
+    material_index: int
+    object_id: int          # 1-based index into spec["objects"]
+
+
+@dataclass(frozen=True, eq=False)
+class ResolvedScene:
+    spec: dict
+    water: WaterBody
+    illumination: Illumination
+    camera: Camera
+    responses: ImageResponses
+    isp: ISPSettings
+    pose: CameraPose
+    meshes: tuple[SceneMesh, ...]
+    material_names: tuple[str, ...]
+    reflectance: np.ndarray  # (n_materials, len(GRID_NM))
+
+    @property
+    def filters(self) -> list[str]:
+        return list(self.spec["camera"]["filters"])
+
+
+def camera_pose(cam: dict) -> CameraPose:
+    yaw, pitch = np.radians(cam["yaw_deg"]), np.radians(cam["pitch_deg"])
+    forward = np.array([np.sin(yaw) * np.cos(pitch), np.cos(yaw) * np.cos(pitch), np.sin(pitch)])
+    world_up = np.array([0.0, 0.0, 1.0])
+    right = np.cross(forward, world_up)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return CameraPose(np.array([0.0, 0.0, -cam["depth_m"]]), forward, up, cam["fov_deg"],
+                      cam["width"], cam["height"])
+
+
+def _water(spec_water: dict) -> WaterBody:
+    w = dict(spec_water)
+    custom_keys = ("chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
+                   "particle_scattering_550_per_m", "particle_scattering_exponent")
+    custom = {k: w[k] for k in custom_keys} if w["type"] == "custom" else {}
+    if w["type"] != "custom":
+        defaults = {"chlorophyll_mg_m3": 0.0, "cdom_a440_per_m": 0.0, "cdom_slope_per_nm": 0.014,
+                    "particle_scattering_550_per_m": None, "particle_scattering_exponent": 1.0}
+        changed = [k for k in custom_keys if w[k] != defaults[k]]
+        if changed:
+            raise InputError(f"water.{changed[0]} applies only to water.type = 'custom', not {w['type']!r}")
+    phase_kw = {}
+    if w["phase"] == "henyey-greenstein" and w["phase_g"] is not None:
+        phase_kw["phase_g"] = w["phase_g"]
+    if w["phase"] == "fournier-forand" and w["backscatter_fraction"] is not None:
+        phase_kw["backscatter_fraction"] = w["backscatter_fraction"]
+    return water_body(w["type"], temperature_c=w["temperature_c"], salinity_psu=w["salinity_psu"],
+                      source=w["source"], phase=w["phase"], scattering=w["scattering"], **phase_kw, **custom)
+
+
+def resolve(spec: dict) -> ResolvedScene:
+    """Build water, light, camera, ISP and meshes for a spec from :func:`sim.scene.spec.load_scene`."""
+    cam = spec["camera"]
+    water = _water(spec["water"])
+    sun, sky = spec["sun"], spec["sky"]
+    illum = illumination(sun_zenith_deg=sun["zenith_deg"], sun_azimuth_deg=sun["azimuth_deg"],
+                         sun_enabled=sun["enabled"], sun_cct_k=sun["cct_k"],
+                         sun_irradiance_560_w_m2_nm=sun["irradiance_560_w_m2_nm"],
+                         sky_enabled=sky["enabled"], sky_radiance_560_w_m2_sr_nm=sky["radiance_560_w_m2_sr_nm"],
+                         refractive_index=spec["surface"]["refractive_index"])
+    if not (illum.has_sun or illum.has_sky):
+        raise InputError("both sun and sky are off: the scene would be black")
+    cam_sens = camera_by_name(cam["sensitivity"])
+    responses = image_responses(cam_sens, cam["filters"])
+    isp_spec = spec["isp"]
+    wb = isp_spec["white_balance"]
+    isp = ISPSettings(exposure=isp_spec["exposure"], auto_key=isp_spec["auto_key"],
+                      white_balance=tuple(wb) if isinstance(wb, list) else wb, noise=isp_spec["noise"],
+                      full_well_electrons=isp_spec["full_well_electrons"],
+                      read_noise_electrons=isp_spec["read_noise_electrons"], bit_depth=isp_spec["bit_depth"],
+                      encoding=isp_spec["encoding"], jpeg_quality=isp_spec["jpeg_quality"] or None)
+    pose = camera_pose(cam)
+    if pose.forward[1] <= 0:
+        raise InputError("the target is behind the camera: camera.yaw_deg must lie strictly between -90 and 90")
+
+    names: list[str] = []
+    spectra: list[np.ndarray] = []
+    meshes: list[SceneMesh] = []
+    base_dir = spec["scene"].get("base_dir") or "."
+    for i, obj in enumerate(spec["objects"]):
+        for part in geometry.build(obj, cam, base_dir=base_dir):
+            key = str(part.material)
+            if key not in names:
+                names.append(key)
+                spectra.append(materials.reflectance(part.material))
+            top = float(part.mesh.vertices[:, 2].max())
+            if top > 0:
+                raise InputError(f"objects.{i} ({obj['kind']}) reaches {top:.2f} m above the surface; "
+                                 "everything must stay below z = 0 (depth > 0)")
+            meshes.append(SceneMesh(part, names.index(key), i + 1))
+    if not meshes:
+        raise InputError("the scene has no [[objects]]: add at least one (e.g. a wall)")
+    return ResolvedScene(spec, water, illum, cam_sens, responses, isp, pose, tuple(meshes), tuple(names),
+                         np.stack(spectra))

@@ -8,6 +8,9 @@ For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
 ``g_sky``          (C, N)      sum_l W L_sky(l) exp(-c P): the window seen through water
 ``h_sun``          (C, N)      sum_l W b(l) E_w(l) exp(-c P): sunlight scattered once
 ``h_sky``          (C, N)      sum_l W b(l) L_sky(l) exp(-c P): skylight scattered once
+``fb_sun``         (C, M, N)   sum_l W b(l) rho_m / pi E_w(l) exp(-c P): scattered once and
+                               reflected once (in either order), sun
+``fb_sky``         (C, M, N)   the same for the sky
 =================  ==========  ===========================================================
 
 E_w is the refracted sun's normal irradiance, L_sky the sky radiance above the water (the
@@ -34,6 +37,8 @@ class LightTables:
     g_sky: np.ndarray
     h_sun: np.ndarray
     h_sky: np.ndarray
+    fb_sun: np.ndarray
+    fb_sky: np.ndarray
     phase_per_sr: np.ndarray       # bin averages over cos(theta) in [-1, 1], PHASE_BINS bins
     sampling_rate_per_m: float     # rate for sampling scattering distances
 
@@ -74,8 +79,10 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     f_sun = path_tables.path_integrals(W, c, rho * e_w / np.pi)
     f_sky = path_tables.path_integrals(W, c, rho * l_sky / np.pi)
     g = path_tables.path_integrals(W, c, np.stack([l_sky, b * e_w, b * l_sky]))
+    fb_sun = path_tables.path_integrals(W, c, rho * (b * e_w) / np.pi)
+    fb_sky = path_tables.path_integrals(W, c, rho * (b * l_sky) / np.pi)
     used = np.any(W > 0, axis=0)
     rate = float(np.min(c[used]))
-    return LightTables(f_sun.astype(np.float32), f_sky.astype(np.float32), g[:, 0].astype(np.float32),
-                       g[:, 1].astype(np.float32), g[:, 2].astype(np.float32),
-                       phase_table(r).astype(np.float32), rate)
+    f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
+    return LightTables(f32(f_sun), f32(f_sky), f32(g[:, 0]), f32(g[:, 1]), f32(g[:, 2]), f32(fb_sun),
+                       f32(fb_sky), f32(phase_table(r)), rate)

@@ -94,7 +94,8 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
     volumetric = integrator in ("volpath", "volpathmis")
     if integrator == "beer-lambert":
         scene_dict["integrator"] = {"type": "colorshift_beer_lambert", "channel_count": n_channels,
-                                    "sky_samples": int(spec["render"]["sky_samples"])}
+                                    "sky_samples": int(spec["render"]["sky_samples"]),
+                                    "object_scattering": bool(spec["render"]["object_scattering"])}
     elif volumetric:
         scene_dict["integrator"] = {"type": "colorshift_channels", "channel_count": n_channels,
                                     "inner": {"type": integrator, "max_depth": int(spec["render"]["max_depth"])}}
@@ -161,7 +162,7 @@ def scene_constants(scene, r: ResolvedScene) -> SceneConstants:
         objs.append(sm.object_id)
     illum = r.illumination
     return SceneConstants(shape_ids=ids, material_of_shape=mats, object_of_shape=objs,
-                          forward=r.pose.forward, to_sun=-illum.sun_travel_direction,
+                          origin=r.pose.origin, forward=r.pose.forward, to_sun=-illum.sun_travel_direction,
                           sun_travel=illum.sun_travel_direction, sun_sec=1.0 / np.cos(illum.sun_water_angle_rad),
                           refractive_index=illum.refractive_index,
                           window_half_angle=illum.snell_window_half_angle_rad, surface_shape_id=boundary)

@@ -115,6 +115,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                        choices=("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")),
         "max_depth": Key("int", 64, "volpath/volpathmis: longest path (bounces + scattering events).", 1, 4096),
         "sky_samples": Key("int", 1, "beer-lambert: sky directions per sample.", 1, 64),
+        "object_scattering": Key("bool", True, "beer-lambert: also light scattered once on its way to or from "
+                                 "an object (off: direct light and scattering along the camera ray only, "
+                                 "which is volpath with max_depth = 2)."),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),
     },
 }

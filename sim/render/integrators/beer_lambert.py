@@ -1,21 +1,27 @@
 """``colorshift_beer_lambert``: Beer-Lambert transmittance, sun, sky and single scattering.
 
-For each camera sample (all paths in water of attenuation c(l) and scattering b(l)):
+Water of attenuation c(l) and scattering b(l) between a flat surface (z = 0) and Lambertian
+(two-sided) objects. Every light path with at most one scattering event in the water and one
+reflection on an object is estimated, each with one sample per camera sample:
 
-* the first surface hit is Lambertian (two-sided), lit by the refracted sun (shadow ray) and by
-  one or more sky directions sampled in Snell's window in proportion to T(theta) n^2 sin(theta)
-  (shadow ray each); the light reaching it has crossed depth / cos(theta) of water;
-* a ray that leaves upwards through the window sees the sky, T n^2 L_sky;
-* with b > 0, light scattered once into the ray: one distance along the ray sampled from a
-  truncated exponential, lit by the sun and one sky direction (shadow rays), weighted by the
-  tabulated phase function (the water's mixture at 550 nm);
-* multiple scattering is not modelled: the integrator is meant for clear water, where it is
-  small (compare with ``volpathmis``, which has it all).
+=====  ======================================================================================
+(a)    sun or sky -> object -> camera: shadow ray to the refracted sun; one sky direction in
+       Snell's window, drawn in proportion to T(theta) n^2 sin(theta), with its shadow ray.
+(a')   sky -> camera: a ray that leaves upwards sees the window, T n^2 L_sky.
+(b)    sun or sky -> water -> camera: one distance along the camera ray (truncated exponential).
+(c)    sun or sky -> water -> object -> camera: one cosine-weighted direction from the object,
+       one distance along it, then sun and sky at that point.
+(d)    sun or sky -> object -> water -> camera: at the distance of (b), one direction drawn from
+       the phase function; the object it meets is lit as in (a).
+=====  ======================================================================================
+
+The phase function is the water's tabulated mixture at 550 nm. Paths that scatter twice or
+reflect twice are not estimated: in very clear water, where b/c reaches 0.3 in the blue, that
+is several percent of the blue light (``volpathmis`` has it all; see the renderer benchmark).
 
 Every spectral integral is a lookup in :mod:`sim.render.light_tables` by total path length, so
-no wavelength is sampled and the only noise left is geometric: pixel footprint, shadow and sky
-directions, and the scattering distance. The outputs are the (image x channel) AOVs followed by
-the ground truth of :data:`common.GROUND_TRUTH`; the spectrum output is 0 (unused).
+no wavelength is sampled and the noise is only geometric. The outputs are the (image x channel)
+AOVs followed by the ground truth of :data:`common.GROUND_TRUTH`; the spectrum output is 0.
 """
 
 from __future__ import annotations
@@ -25,7 +31,8 @@ import mitsuba as mi
 import numpy as np
 
 from ..light_tables import PHASE_BINS, LightTables
-from .common import GROUND_TRUTH, SceneConstants, ground_truth, lerp_table, path_index, primary_hit
+from .common import (GROUND_TRUTH, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
+                     primary_hit)
 
 
 class BeerLambertIntegrator(mi.SamplingIntegrator):
@@ -33,6 +40,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         super().__init__(props)
         self.channel_count = props.get("channel_count", 3)
         self.sky_samples = props.get("sky_samples", 1)
+        # Paths (c) and (d); off reproduces volpath/volpathmis with max_depth = 2.
+        self.object_scattering = props.get("object_scattering", True)
         self.ready = False
 
     def configure(self, consts: SceneConstants, tables: LightTables, *, sun: bool, sky: bool):
@@ -42,13 +51,13 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.consts = consts
         self.n_nodes = tables.f_sun.shape[-1]
         self.n_materials = tables.n_materials
-        self.f_sun = mi.Float(np.ravel(tables.f_sun))
-        self.f_sky = mi.Float(np.ravel(tables.f_sky))
-        self.g_sky = mi.Float(np.ravel(tables.g_sky))
-        self.h_sun = mi.Float(np.ravel(tables.h_sun))
-        self.h_sky = mi.Float(np.ravel(tables.h_sky))
+        for name in ("f_sun", "f_sky", "g_sky", "h_sun", "h_sky", "fb_sun", "fb_sky"):
+            setattr(self, name, mi.Float(np.ravel(getattr(tables, name))))
         self.phase = mi.Float(tables.phase_per_sr)
+        bin_width = 2.0 / PHASE_BINS
+        self.phase_distribution = mi.DiscreteDistribution(mi.Float(tables.phase_per_sr * bin_width))
         self.rate = float(tables.sampling_rate_per_m)
+        self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
         self.use_sun, self.use_sky = bool(sun), bool(sky)
         self.scatters = bool(np.any(tables.h_sun > 0) or np.any(tables.h_sky > 0))
         self.ready = True
@@ -56,20 +65,83 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
     def aov_names(self):
         return [f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
 
+    # -- helpers -----------------------------------------------------------------------------
+
     def _phase(self, cos_theta, active):
         i = dr.minimum(mi.UInt32(dr.floor((cos_theta + 1.0) * (0.5 * PHASE_BINS))), PHASE_BINS - 1)
         return dr.gather(mi.Float, self.phase, i, active)
 
-    def _add_surface(self, acc, table, weight, mat, path, active):
+    def _sample_phase(self, axis, u1, u2):
+        """A direction w with cos(w, axis) drawn from the tabulated phase function; the weight
+        phase / pdf is exactly 1 because the pdf is the same binned table."""
+        index, u_rest, _ = self.phase_distribution.sample_reuse_pmf(u1)
+        mu = -1.0 + (mi.Float(index) + u_rest) * (2.0 / PHASE_BINS)
+        sin_t = dr.safe_sqrt(1.0 - mu * mu)
+        phi = 2 * dr.pi * u2
+        local = mi.Vector3f(sin_t * dr.cos(phi), sin_t * dr.sin(phi), mu)
+        return mi.Frame3f(axis).to_world(local)
+
+    def _add(self, acc, table, weight, mat, path, active, *, per_material=True):
         i, f = path_index(path)
         for k in range(self.channel_count):
-            base = (mi.UInt32(k * self.n_materials) + mat) * self.n_nodes
+            if per_material:
+                base = (mi.UInt32(k * self.n_materials) + mat) * self.n_nodes
+            else:
+                base = mi.UInt32(k * self.n_nodes)
             acc[k] += weight * lerp_table(table, base, i, f, active)
 
-    def _add_volume(self, acc, table, weight, path, active):
-        i, f = path_index(path)
-        for k in range(self.channel_count):
-            acc[k] += weight * lerp_table(table, mi.UInt32(k * self.n_nodes), i, f, active)
+    def _segment_end(self, scene, origin, direction, active):
+        """Distance along a ray in water to the next object, the surface, or 'far'."""
+        si = scene.ray_intersect(mi.Ray3f(origin, direction), active)
+        up = direction.z > 0
+        to_surface = dr.select(up, -origin.z / dr.maximum(direction.z, 1e-9), self.far)
+        return dr.select(si.is_valid(), dr.minimum(si.t, to_surface), dr.minimum(to_surface, self.far))
+
+    def _sample_distance(self, t_end, u):
+        norm = 1.0 - dr.exp(-self.rate * t_end)
+        s = -dr.log(1.0 - u * norm) / self.rate
+        return s, norm / (self.rate * dr.exp(-self.rate * s))
+
+    def _light_object(self, acc, scene, sampler, si, n, mat, extra_path, weight, active, sun_table, sky_table):
+        """Sun and sky on an object point (si, normal n facing the viewer), reflected into a path
+        that has ``extra_path`` more metres of water after the object."""
+        c = self.consts
+        depth = dr.maximum(-si.p.z, 0.0)
+        if self.use_sun:
+            cos_i = dr.dot(n, c.to_sun)
+            lit = active & (cos_i > 0)
+            lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
+            self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit)
+        if self.use_sky:
+            for _ in range(self.sky_samples):
+                omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
+                cos_n = dr.dot(n, omega)
+                ok = active & (cos_n > 0) & (inv_pdf > 0)
+                ok &= ~scene.ray_test(si.spawn_ray(omega), ok)
+                w = dr.select(ok, weight * c.sky_factor(omega.z) * cos_n * inv_pdf / self.sky_samples, 0.0)
+                self._add(acc, sky_table, w, mat, depth / dr.maximum(omega.z, 1e-6) + extra_path, ok)
+
+    def _light_water(self, acc, scene, sampler, x, towards, extra_path, weight, mat, active, sun_table, sky_table,
+                     per_material):
+        """Sun and sky scattered at the water point x into direction ``towards`` (unit, the
+        direction the scattered light then travels), followed by ``extra_path`` metres."""
+        c = self.consts
+        zx = dr.maximum(-x.z, 0.0)
+        if self.use_sun:
+            vis = active & ~scene.ray_test(mi.Ray3f(x, c.to_sun), active)
+            ph = self._phase(dr.dot(c.sun_travel, towards), vis)
+            self._add(acc, sun_table, dr.select(vis, weight * ph, 0.0), mat, zx * c.sun_sec + extra_path, vis,
+                      per_material=per_material)
+        if self.use_sky:
+            omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
+            ok = active & (inv_pdf > 0)
+            vis = ok & ~scene.ray_test(mi.Ray3f(x, omega), ok)
+            ph = self._phase(dr.dot(-omega, towards), vis)
+            w = dr.select(vis, weight * c.sky_factor(omega.z) * ph * inv_pdf, 0.0)
+            self._add(acc, sky_table, w, mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
+                      per_material=per_material)
+
+    # -- the estimator -----------------------------------------------------------------------
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         if not self.ready:
@@ -78,56 +150,58 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         active = mi.Bool(active)
         si, sid, hit = primary_hit(scene, ray, active, c)
         acc = [mi.Float(0.0) for _ in range(self.channel_count)]
-        t = dr.select(hit, si.t, 0.0)
-        depth = dr.maximum(-si.p.z, 0.0)
+        t = camera_distance(si, hit, c)
         n = si.sh_frame.n
         n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
         mat = dr.gather(mi.UInt32, c.material_of_shape, sid, hit)
+        one = mi.Float(1.0)
 
-        if self.use_sun:
-            cos_i = dr.dot(n, c.to_sun)
-            lit = hit & (cos_i > 0)
-            lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
-            self._add_surface(acc, self.f_sun, dr.select(lit, cos_i, 0.0), mat, depth * c.sun_sec + t, lit)
+        # (a) direct light on the object the camera sees.
+        self._light_object(acc, scene, sampler, si, n, mat, t, one, hit, self.f_sun, self.f_sky)
 
-        if self.use_sky:
-            for _ in range(self.sky_samples):
-                omega, inv_pdf = c.sample_window(sampler.next_1d(hit), sampler.next_1d(hit))
-                cos_n = dr.dot(n, omega)
-                ok = hit & (cos_n > 0) & (inv_pdf > 0)
-                ok &= ~scene.ray_test(si.spawn_ray(omega), ok)
-                w = dr.select(ok, c.sky_factor(omega.z) * cos_n * inv_pdf / self.sky_samples, 0.0)
-                self._add_surface(acc, self.f_sky, w, mat, depth / dr.maximum(omega.z, 1e-6) + t, ok)
-
-        # Rays that leave through the surface see the sky in Snell's window.
+        # (a') the window seen straight through the water.
         up = active & ~hit & (ray.d.z > 0)
         s_surface = dr.select(up, -ray.o.z / dr.maximum(ray.d.z, 1e-9), 0.0)
         if self.use_sky:
-            self._add_volume(acc, self.g_sky, dr.select(up, c.sky_factor(ray.d.z), 0.0), s_surface, up)
+            self._add(acc, self.g_sky, dr.select(up, c.sky_factor(ray.d.z), 0.0), mat, s_surface, up,
+                      per_material=False)
 
         if self.scatters:
-            far = min(30.0 / max(self.rate, 1e-6), 2000.0)
-            t_end = dr.select(hit, t, dr.select(up, s_surface, far))
-            norm = 1.0 - dr.exp(-self.rate * t_end)
-            u = sampler.next_1d(active)
-            s = -dr.log(1.0 - u * norm) / self.rate
-            inv_pdf_s = norm / (self.rate * dr.exp(-self.rate * s))
+            # (b) scattered once along the camera ray.
+            t_end = dr.select(hit, t, dr.select(up, s_surface, self.far))
+            s, inv_pdf_s = self._sample_distance(t_end, sampler.next_1d(active))
             x = ray.o + s * ray.d
-            zx = dr.maximum(-x.z, 0.0)
             ok = active & (t_end > 0)
-            if self.use_sun:
-                vis = ok & ~scene.ray_test(mi.Ray3f(x, c.to_sun), ok)
-                ph = self._phase(dr.dot(c.sun_travel, -ray.d), vis)
-                self._add_volume(acc, self.h_sun, dr.select(vis, ph * inv_pdf_s, 0.0), s + zx * c.sun_sec, vis)
-            if self.use_sky:
-                omega, inv_pdf = c.sample_window(sampler.next_1d(ok), sampler.next_1d(ok))
-                vis = ok & (inv_pdf > 0) & ~scene.ray_test(mi.Ray3f(x, omega), ok & (inv_pdf > 0))
-                ph = self._phase(dr.dot(omega, ray.d), vis)
-                w = dr.select(vis, c.sky_factor(omega.z) * ph * inv_pdf * inv_pdf_s, 0.0)
-                self._add_volume(acc, self.h_sky, w, s + zx / dr.maximum(omega.z, 1e-6), vis)
+            self._light_water(acc, scene, sampler, x, -ray.d, s, inv_pdf_s, mat, ok, self.h_sun, self.h_sky,
+                              per_material=False)
+
+            if self.object_scattering:
+                # (c) the object lit by light scattered once in the water: a cosine-weighted
+                # direction w (weight pi after dividing rho/pi cos by the pdf cos/pi).
+                w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit)))
+                origin = si.spawn_ray(w).o
+                t_w = self._segment_end(scene, origin, w, hit)
+                s2, inv_pdf_s2 = self._sample_distance(t_w, sampler.next_1d(hit))
+                x2 = origin + s2 * w
+                self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * inv_pdf_s2, mat, hit & (t_w > 0),
+                                  self.fb_sun, self.fb_sky, per_material=True)
+
+                # (d) light reflected by an object and scattered once into the camera ray at x.
+                v = -self._sample_phase(-ray.d, sampler.next_1d(ok), sampler.next_1d(ok))
+                si3 = scene.ray_intersect(mi.Ray3f(x, v), ok)
+                sid3 = dr.reinterpret_array(mi.UInt32, si3.shape)
+                hit3 = ok & si3.is_valid() & (si3.p.z < 0)
+                if c.surface_shape_id is not None:
+                    hit3 &= sid3 != c.surface_shape_id
+                n3 = si3.sh_frame.n
+                n3 = dr.select(dr.dot(n3, v) > 0, -n3, n3)
+                mat3 = dr.gather(mi.UInt32, c.material_of_shape, sid3, hit3)
+                self._light_object(acc, scene, sampler, si3, n3, mat3, s + si3.t, inv_pdf_s, hit3,
+                                   self.fb_sun, self.fb_sky)
 
         gt = ground_truth(ray, si, sid, hit, c)
         return mi.Spectrum(0.0), active, acc + gt
 
     def to_string(self):
-        return f"BeerLambertIntegrator[channels={self.channel_count}, sky_samples={self.sky_samples}]"
+        return (f"BeerLambertIntegrator[channels={self.channel_count}, sky_samples={self.sky_samples}, "
+                f"object_scattering={self.object_scattering}]")

@@ -21,7 +21,7 @@ WINDOW_BINS = 512
 class SceneConstants:
     """Dr.Jit copies of what an integrator needs to know about the scene."""
 
-    def __init__(self, *, shape_ids, material_of_shape, object_of_shape, forward, to_sun, sun_travel,
+    def __init__(self, *, shape_ids, material_of_shape, object_of_shape, origin, forward, to_sun, sun_travel,
                  sun_sec, refractive_index, window_half_angle, surface_shape_id=None):
         size = int(max(shape_ids) + 1) if len(shape_ids) else 1
         mat = np.zeros(size, np.uint32)
@@ -31,6 +31,9 @@ class SceneConstants:
         self.material_of_shape = mi.UInt32(mat)
         self.object_of_shape = mi.UInt32(obj)
         self.surface_shape_id = surface_shape_id
+        # Mitsuba starts camera rays at the near clipping plane, so distances are measured from
+        # the camera's centre of projection instead of from ray.o.
+        self.origin = mi.Point3f(*[float(x) for x in origin])
         self.forward = mi.Vector3f(*[float(x) for x in forward])
         self.to_sun = mi.Vector3f(*[float(x) for x in to_sun])
         self.sun_travel = mi.Vector3f(*[float(x) for x in sun_travel])
@@ -98,14 +101,20 @@ def primary_hit(scene, ray, active, consts: SceneConstants):
     return si, sid, hit
 
 
+def camera_distance(si, hit, consts: SceneConstants):
+    """Distance from the camera's centre of projection to the hit point (0 where nothing is hit)."""
+    return dr.select(hit, dr.norm(si.p - consts.origin), 0.0)
+
+
 def ground_truth(ray, si, sid, hit, consts: SceneConstants):
     """The ground-truth AOVs of :data:`GROUND_TRUTH` for primary rays (0 where nothing is hit)."""
-    t = dr.select(hit, si.t, 0.0)
+    offset = si.p - consts.origin
+    t = dr.select(hit, dr.norm(offset), 0.0)
     depth = dr.select(hit, dr.maximum(-si.p.z, 0.0), 0.0)
     n = si.sh_frame.n
     n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
     sun_path = depth * consts.sun_sec
     obj = dr.gather(mi.UInt32, consts.object_of_shape, sid, hit)
-    return [t, t * dr.dot(ray.d, consts.forward), depth, sun_path, sun_path + t,
+    return [t, dr.select(hit, dr.dot(offset, consts.forward), 0.0), depth, sun_path, sun_path + t,
             dr.select(hit, n.x, 0.0), dr.select(hit, n.y, 0.0), dr.select(hit, n.z, 0.0),
             mi.Float(obj), dr.select(hit, 1.0, 0.0)]

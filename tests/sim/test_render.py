@@ -1,0 +1,211 @@
+"""Renderer tests: agreement with the analytic model and between integrators (statistical),
+ground truth against independent geometry, determinism, no NaN/inf.
+
+Statistical tests compare means over a block of pixels. The Monte-Carlo standard error comes
+from K independent renders (different seeds): SE = std(block means) / sqrt(K). A test passes
+when |Z| < Z_MAX for every channel; each has a negative control that must fail, which shows the
+test can see an error of the size it is meant to catch.
+"""
+
+import numpy as np
+import pytest
+
+from sim.analytic import PixelGeometry, linear_images
+from sim.scene.resolve import resolve
+from sim.scene.spec import check_scene_dict
+
+Z_MAX = 4.0
+
+
+def _spec(**over):
+    spec = {"camera": {"depth_m": 8.3, "range_m": 2.0, "width": 24, "height": 16, "fov_deg": 50.0,
+                       "filters": ["flip4-dive"]},
+            "water": {"type": "pure", "temperature_c": 27.55, "salinity_psu": 34.6, "scattering": False},
+            "sun": {"azimuth_deg": 180.0},
+            "objects": [{"kind": "plane", "material": "grey50", "size_m": [12.0, 8.0]}],
+            "render": {"spp": 16, "seed": 0}}
+    for key, value in over.items():
+        section, _, name = key.partition("__")
+        spec.setdefault(section, {})[name] = value
+    return check_scene_dict(spec)
+
+
+def _renders(resolved, integrator, k, spp):
+    from sim.render.render import render
+
+    return [render(resolved, integrator=integrator, spp=spp, seed=100 + i, progress=False) for i in range(k)]
+
+
+def _block_means(results):
+    """(K, images, 3) block means over the central pixels."""
+    out = []
+    for res in results:
+        h, w = res.linear["none"].shape[:2]
+        sl = (slice(h // 4, 3 * h // 4), slice(w // 4, 3 * w // 4))
+        out.append([res.linear[name][sl].mean(axis=(0, 1)) for name in res.resolved.responses.image_names])
+    return np.array(out, dtype=np.float64)
+
+
+def _analytic_block(res, water=None):
+    r = res.resolved
+    gt = res.ground_truth
+    g = PixelGeometry(range_m=gt["range"], depth_m=gt["depth"],
+                      normal=np.stack([gt["normal.X"], gt["normal.Y"], gt["normal.Z"]], -1),
+                      material=np.zeros(gt["range"].shape, int), valid=gt["valid"] > 0.5)
+    imgs = linear_images(g, r.reflectance, water or r.water, r.illumination, r.responses)
+    h, w = gt["range"].shape
+    sl = (slice(h // 4, 3 * h // 4), slice(w // 4, 3 * w // 4))
+    return np.array([imgs[name][sl].mean(axis=(0, 1)) for name in r.responses.image_names])
+
+
+def _z(samples, reference):
+    mean = samples.mean(axis=0)
+    se = samples.std(axis=0, ddof=1) / np.sqrt(len(samples))
+    return (mean - reference) / np.maximum(se, 1e-12 * np.abs(reference) + 1e-30)
+
+
+def _perturbed_water(water, factor):
+    from dataclasses import replace
+
+    return replace(water, absorption_per_m=water.absorption_per_m * factor)
+
+
+@pytest.mark.parametrize("integrator, k, spp", [("beer-lambert", 6, 8), ("volpath", 8, 1024), ("volpathmis", 8, 512)])
+def test_render_matches_analytic_model_in_pure_water(integrator, k, spp):
+    resolved = resolve(_spec())
+    results = _renders(resolved, integrator, k, spp)
+    blocks = _block_means(results)
+    assert np.all(np.isfinite(blocks))
+    ref = _analytic_block(results[0])
+    z = _z(blocks, ref)
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    # Negative control: water that absorbs 4 % more must be told apart in at least one channel.
+    wrong = _analytic_block(results[0], _perturbed_water(resolved.water, 1.04))
+    assert np.any(np.abs(_z(blocks, wrong)) > Z_MAX)
+
+
+def _scattering_scene(water: dict, **render):
+    over = {f"water__{k}": v for k, v in water.items()}
+    over.update({"water__scattering": True, "camera__depth_m": 3.0, "camera__range_m": 2.0})
+    over.update({f"render__{k}": v for k, v in render.items()})
+    spec = _spec(**over)
+    spec["objects"][0]["size_m"] = [12.0, 4.0]
+    return resolve(spec)
+
+
+def _agree(a, b):
+    diff = a.mean(axis=0) - b.mean(axis=0)
+    se = np.sqrt(a.var(axis=0, ddof=1) / len(a) + b.var(axis=0, ddof=1) / len(b))
+    return diff / se
+
+
+CLEAR = {"type": "pure"}                                               # pure sea water, b/c up to 0.3
+WEAK = {"type": "custom", "particle_scattering_550_per_m": 0.01}        # plus a little particle scattering
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("water", [CLEAR, WEAK], ids=["clear", "weak"])
+def test_beer_lambert_agrees_with_volpathmis_on_the_paths_it_estimates(water):
+    # beer-lambert estimates every path with at most one scattering event and one reflection:
+    # volpathmis with max_depth = 3 (camera, two vertices, light) has those plus double
+    # scattering along the camera ray, which is below the noise in these waters.
+    bl = _block_means(_renders(_scattering_scene(water), "beer-lambert", 6, 64))
+    vp = _block_means(_renders(_scattering_scene(water, max_depth=3), "volpathmis", 6, 512))
+    z = _agree(bl, vp)
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    # Negative control: without paths (c) and (d) beer-lambert is visibly too dark.
+    short = _block_means(_renders(_scattering_scene(water, object_scattering=False), "beer-lambert", 6, 64))
+    assert np.any(np.abs(_agree(short, vp)) > Z_MAX)
+
+
+@pytest.mark.slow
+def test_beer_lambert_without_object_scattering_is_volpathmis_max_depth_2():
+    water = {"type": "custom", "particle_scattering_550_per_m": 0.05}
+    bl = _block_means(_renders(_scattering_scene(water, object_scattering=False), "beer-lambert", 6, 64))
+    vp = _block_means(_renders(_scattering_scene(water, max_depth=2), "volpathmis", 6, 512))
+    z = _agree(bl, vp)
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    # Negative control: with its scattering along the camera ray switched off (same attenuation)
+    # beer-lambert must be told apart from volpathmis.
+    resolved = _scattering_scene(water, object_scattering=False)
+    scene_free = resolve({**resolved.spec, "sky": {**resolved.spec["sky"], "enabled": False}})
+    no_sky = _block_means(_renders(scene_free, "beer-lambert", 6, 64))
+    assert np.any(np.abs(_agree(no_sky, vp)) > Z_MAX)
+
+
+@pytest.mark.slow
+def test_multiple_scattering_left_out_of_beer_lambert_is_small_in_clear_water():
+    # Stated model error, not a statistical identity: in pure sea water at 3 m depth, paths that
+    # scatter more than once add at most 3 % (blue: about 2 %) to what beer-lambert estimates.
+    bl = _block_means(_renders(_scattering_scene(CLEAR), "beer-lambert", 4, 64)).mean(axis=0)
+    full = _block_means(_renders(_scattering_scene(CLEAR, max_depth=64), "volpathmis", 4, 1024)).mean(axis=0)
+    rel = (full - bl) / full
+    assert np.all(rel > -0.01) and np.all(rel < 0.03), rel
+
+
+def test_same_seed_same_images_and_different_seed_differs():
+    from sim.render.render import render
+
+    resolved = resolve(_spec(**{"water__type": "IB", "water__scattering": True}))
+    a = render(resolved, progress=False)
+    b = render(resolved, progress=False)
+    c = render(resolved, seed=5, progress=False)
+    for name in a.linear:
+        assert np.array_equal(a.linear[name], b.linear[name])
+        assert not np.array_equal(a.linear[name], c.linear[name])
+    for name in a.ground_truth:
+        assert np.array_equal(a.ground_truth[name], b.ground_truth[name])
+
+
+@pytest.mark.parametrize("integrator", ["beer-lambert", "volpathmis"])
+def test_no_nan_or_inf_in_a_full_scene(integrator):
+    from sim.render.render import render
+    from sim.scene.spec import load_scene
+
+    spec = load_scene("scenes/smoke.toml", ["camera.width=32", "camera.height=18", "render.spp=4",
+                                            "water.type=\"3C\""])
+    res = render(resolve(spec), integrator=integrator, progress=False)
+    for arr in list(res.linear.values()) + list(res.ground_truth.values()):
+        assert np.all(np.isfinite(arr))
+    assert all(np.all(v >= 0) for v in res.linear.values())
+
+
+def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
+    from sim.render.render import render
+
+    yaw = 35.0
+    spec = _spec(**{"camera__width": 40, "camera__height": 24, "render__spp": 64})
+    spec["objects"] = [{**spec["objects"][0], "yaw_deg": yaw, "size_m": [30.0, 9.0]}]
+    resolved = resolve(spec)
+    res = render(resolved, progress=False)
+    gt = res.ground_truth
+    pose = resolved.pose
+    # Reference: the ray-plane intersection over a 16 x 16 grid inside each pixel. The renderer's
+    # ground truth is the mean over the pixel's random samples, so it is compared with the
+    # sub-pixel mean using the sub-pixel variance / spp as its error: a Z-test per pixel.
+    sub, spp = 16, 64
+    fine = resolved.pose.__class__(pose.origin, pose.forward, pose.up, pose.fov_deg,
+                                   pose.width * sub, pose.height * sub)
+    d_fine = fine.ray_directions()
+    normal = np.array([-np.sin(np.radians(yaw)), -np.cos(np.radians(yaw)), 0.0])
+    p0 = np.array([0.0, 2.0, -8.3])
+    t_fine = ((p0 - pose.origin) @ normal) / (d_fine @ normal)
+    fields = {"range": t_fine, "depth": -(pose.origin[2] + t_fine * d_fine[..., 2]),
+              "z": t_fine * (d_fine @ pose.forward)}
+    valid = gt["valid"] == 1.0
+    assert valid.mean() > 0.95
+    for name, f in fields.items():
+        blocks = f.reshape(pose.height, sub, pose.width, sub)
+        mean, var = blocks.mean(axis=(1, 3)), blocks.var(axis=(1, 3))
+        z = (gt[name] - mean)[valid] / np.sqrt(var[valid] / spp + (1e-6 * np.abs(mean[valid])) ** 2)
+        assert abs(z.mean()) < 0.3 and 0.5 < np.mean(z * z) < 2.0 and np.abs(z).max() < 6.0, name
+        # Negative control: a ground truth 1 mm too short would fail.
+        z_bad = z - 1e-3 / np.sqrt(var[valid] / spp + (1e-6 * np.abs(mean[valid])) ** 2)
+        assert name != "range" or abs(z_bad.mean()) > 0.3
+    sec = 1 / np.cos(resolved.illumination.sun_water_angle_rad)
+    assert np.allclose(gt["sun_path"][valid], gt["depth"][valid] * sec, atol=1e-3)
+    assert np.allclose(gt["path"], gt["sun_path"] + gt["range"], atol=1e-4)
+    n = np.stack([gt["normal.X"], gt["normal.Y"], gt["normal.Z"]], -1)[valid]
+    assert np.allclose(n, normal, atol=1e-4)
+    # The range gradient across the image is what the slant makes it (a real gradient, not flat).
+    assert gt["range"][12, 4] - gt["range"][12, 35] > 0.5  # yaw > 0 turns the right side towards us

@@ -95,7 +95,7 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
     if integrator == "beer-lambert":
         scene_dict["integrator"] = {"type": "colorshift_beer_lambert", "channel_count": n_channels,
                                     "sky_samples": int(spec["render"]["sky_samples"]),
-                                    "object_scattering": bool(spec["render"]["object_scattering"])}
+                                    "object_scattering": float(spec["render"]["object_scattering"])}
     elif volumetric:
         scene_dict["integrator"] = {"type": "colorshift_channels", "channel_count": n_channels,
                                     "inner": {"type": integrator, "max_depth": int(spec["render"]["max_depth"])}}

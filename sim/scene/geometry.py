@@ -33,7 +33,7 @@ def _grid_mesh(xs: np.ndarray, zs: np.ndarray, point) -> trimesh.Trimesh:
     return trimesh.Trimesh(v, faces, process=False)
 
 
-def _fourier_noise(rng, x, z, *, amplitude, wavelengths=(0.3, 2.0), modes=24):
+def _fourier_noise(rng, x, z, *, amplitude, wavelengths=(0.6, 3.0), modes=24):
     """Smooth band-limited noise: a sum of random plane waves, RMS about ``amplitude``."""
     out = np.zeros_like(x)
     for _ in range(modes):

@@ -115,9 +115,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                        choices=("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")),
         "max_depth": Key("int", 64, "volpath/volpathmis: longest path (bounces + scattering events).", 1, 4096),
         "sky_samples": Key("int", 1, "beer-lambert: sky directions per sample.", 1, 64),
-        "object_scattering": Key("bool", True, "beer-lambert: also light scattered once on its way to or from "
-                                 "an object (off: direct light and scattering along the camera ray only, "
-                                 "which is volpath with max_depth = 2)."),
+        "object_scattering": Key("float", 0.25, "beer-lambert: fraction of samples (Russian roulette) that "
+                                 "estimate light scattered once on its way to or from an object; 0 leaves it "
+                                 "out (direct light and scattering along the camera ray only: volpath with "
+                                 "max_depth = 2).", 0.0, 1.0),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),
     },
 }
@@ -197,6 +198,7 @@ def _suggest(name, valid) -> str:
 def _check_value(where: str, key: Key, value):
     if value is None:
         return None
+    raw = value
     k = key.kind
     if k == "float":
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -245,7 +247,7 @@ def _check_value(where: str, key: Key, value):
                          + ", ".join(str(c) for c in key.choices))
     if isinstance(value, (int, float)) and not isinstance(value, bool) and k in ("float", "int"):
         if (key.lo is not None and value < key.lo) or (key.hi is not None and value > key.hi) or value != value:
-            raise InputError(f"{where} = {value!r} is outside the allowed range {key.lo:g} to {key.hi:g}")
+            raise InputError(f"{where} = {raw!r} is outside the allowed range {key.lo:g} to {key.hi:g}")
     return value
 
 

@@ -114,20 +114,20 @@ def test_beer_lambert_agrees_with_volpathmis_on_the_paths_it_estimates(water):
     z = _agree(bl, vp)
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
     # Negative control: without paths (c) and (d) beer-lambert is visibly too dark.
-    short = _block_means(_renders(_scattering_scene(water, object_scattering=False), "beer-lambert", 6, 64))
+    short = _block_means(_renders(_scattering_scene(water, object_scattering=0.0), "beer-lambert", 6, 64))
     assert np.any(np.abs(_agree(short, vp)) > Z_MAX)
 
 
 @pytest.mark.slow
 def test_beer_lambert_without_object_scattering_is_volpathmis_max_depth_2():
     water = {"type": "custom", "particle_scattering_550_per_m": 0.05}
-    bl = _block_means(_renders(_scattering_scene(water, object_scattering=False), "beer-lambert", 6, 64))
+    bl = _block_means(_renders(_scattering_scene(water, object_scattering=0.0), "beer-lambert", 6, 64))
     vp = _block_means(_renders(_scattering_scene(water, max_depth=2), "volpathmis", 6, 512))
     z = _agree(bl, vp)
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
     # Negative control: with its scattering along the camera ray switched off (same attenuation)
     # beer-lambert must be told apart from volpathmis.
-    resolved = _scattering_scene(water, object_scattering=False)
+    resolved = _scattering_scene(water, object_scattering=0.0)
     scene_free = resolve({**resolved.spec, "sky": {**resolved.spec["sky"], "enabled": False}})
     no_sky = _block_means(_renders(scene_free, "beer-lambert", 6, 64))
     assert np.any(np.abs(_agree(no_sky, vp)) > Z_MAX)

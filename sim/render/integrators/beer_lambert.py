@@ -40,8 +40,9 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         super().__init__(props)
         self.channel_count = props.get("channel_count", 3)
         self.sky_samples = props.get("sky_samples", 1)
-        # Paths (c) and (d); off reproduces volpath/volpathmis with max_depth = 2.
-        self.object_scattering = props.get("object_scattering", True)
+        # Fraction of samples that estimate paths (c) and (d) (Russian roulette, weight 1/rate);
+        # 0 leaves them out, which reproduces volpath/volpathmis with max_depth = 2.
+        self.object_scattering = float(props.get("object_scattering", 0.25))
         self.ready = False
 
     def configure(self, consts: SceneConstants, tables: LightTables, *, sun: bool, sky: bool):
@@ -51,8 +52,13 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.consts = consts
         self.n_nodes = tables.f_sun.shape[-1]
         self.n_materials = tables.n_materials
-        for name in ("f_sun", "f_sky", "g_sky", "h_sun", "h_sky", "fb_sun", "fb_sky"):
-            setattr(self, name, mi.Float(np.ravel(getattr(tables, name))))
+        # Tables are laid out (material, path node, channel) so that one gather of a Color3f
+        # fetches the three channels of an image.
+        self.n_images = self.channel_count // 3
+        for name in ("f_sun", "f_sky", "fb_sun", "fb_sky"):
+            setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
+        for name in ("g_sky", "h_sun", "h_sky"):
+            setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
         self.phase = mi.Float(tables.phase_per_sr)
         bin_width = 2.0 / PHASE_BINS
         self.phase_distribution = mi.DiscreteDistribution(mi.Float(tables.phase_per_sr * bin_width))
@@ -83,19 +89,20 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
 
     def _add(self, acc, table, weight, mat, path, active, *, per_material=True):
         i, f = path_index(path)
-        for k in range(self.channel_count):
-            if per_material:
-                base = (mi.UInt32(k * self.n_materials) + mat) * self.n_nodes
-            else:
-                base = mi.UInt32(k * self.n_nodes)
-            acc[k] += weight * lerp_table(table, base, i, f, active)
+        row = mat * self.n_nodes + i if per_material else i
+        for img in range(self.n_images):
+            lo = dr.gather(mi.Color3f, table, row * self.n_images + img, active)
+            hi = dr.gather(mi.Color3f, table, (row + 1) * self.n_images + img, active)
+            v = dr.fma(f, hi - lo, lo) * weight
+            for ch in range(3):
+                acc[3 * img + ch] += v[ch]
 
     def _segment_end(self, scene, origin, direction, active):
         """Distance along a ray in water to the next object, the surface, or 'far'."""
-        si = scene.ray_intersect(mi.Ray3f(origin, direction), active)
+        pi = scene.ray_intersect_preliminary(mi.Ray3f(origin, direction), active=active)
         up = direction.z > 0
         to_surface = dr.select(up, -origin.z / dr.maximum(direction.z, 1e-9), self.far)
-        return dr.select(si.is_valid(), dr.minimum(si.t, to_surface), dr.minimum(to_surface, self.far))
+        return dr.select(pi.is_valid(), dr.minimum(pi.t, to_surface), dr.minimum(to_surface, self.far))
 
     def _sample_distance(self, t_end, u):
         norm = 1.0 - dr.exp(-self.rate * t_end)
@@ -175,18 +182,23 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             self._light_water(acc, scene, sampler, x, -ray.d, s, inv_pdf_s, mat, ok, self.h_sun, self.h_sky,
                               per_material=False)
 
-            if self.object_scattering:
+            if self.object_scattering > 0:
+                rr = sampler.next_1d(active) < self.object_scattering
+                inv_rr = 1.0 / self.object_scattering
                 # (c) the object lit by light scattered once in the water: a cosine-weighted
                 # direction w (weight pi after dividing rho/pi cos by the pdf cos/pi).
-                w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit)))
+                hit_c = hit & rr
+                w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit_c)))
                 origin = si.spawn_ray(w).o
-                t_w = self._segment_end(scene, origin, w, hit)
-                s2, inv_pdf_s2 = self._sample_distance(t_w, sampler.next_1d(hit))
+                t_w = self._segment_end(scene, origin, w, hit_c)
+                s2, inv_pdf_s2 = self._sample_distance(t_w, sampler.next_1d(hit_c))
                 x2 = origin + s2 * w
-                self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * inv_pdf_s2, mat, hit & (t_w > 0),
-                                  self.fb_sun, self.fb_sky, per_material=True)
+                self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * inv_pdf_s2 * inv_rr, mat,
+                                  hit_c & (t_w > 0), self.fb_sun, self.fb_sky, per_material=True)
 
                 # (d) light reflected by an object and scattered once into the camera ray at x.
+                ok = ok & rr
+                inv_pdf_s = inv_pdf_s * inv_rr
                 v = -self._sample_phase(-ray.d, sampler.next_1d(ok), sampler.next_1d(ok))
                 si3 = scene.ray_intersect(mi.Ray3f(x, v), ok)
                 sid3 = dr.reinterpret_array(mi.UInt32, si3.shape)

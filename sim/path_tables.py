@@ -29,11 +29,16 @@ for _a in (U_GRID, PATH_GRID_M):
     _a.setflags(write=False)
 
 
-def path_integrals(weights: np.ndarray, attenuation_per_m: np.ndarray,
-                   spectra: np.ndarray) -> np.ndarray:
-    """F[..., s, P] = sum_l weights[..., l] * spectra[s, l] * exp(-c(l) P) on PATH_GRID_M.
+def path_grid_m(nodes: int = PATH_NODES) -> np.ndarray:
+    """The path grid with ``nodes`` nodes (same u-spacing rule, same 0-2000 m span)."""
+    return PATH_SCALE_M * np.expm1(np.linspace(0.0, U_MAX, nodes))
 
-    ``weights``: (..., n_l); ``spectra``: (n_s, n_l); returns (..., n_s, PATH_NODES).
+
+def path_integrals(weights: np.ndarray, attenuation_per_m: np.ndarray,
+                   spectra: np.ndarray, *, nodes: int = PATH_NODES) -> np.ndarray:
+    """F[..., s, P] = sum_l weights[..., l] * spectra[s, l] * exp(-c(l) P) on the path grid.
+
+    ``weights``: (..., n_l); ``spectra``: (n_s, n_l); returns (..., n_s, nodes).
     Only wavelengths where some weight is non-zero are integrated.
     """
     w = np.asarray(weights, dtype=float)
@@ -41,11 +46,11 @@ def path_integrals(weights: np.ndarray, attenuation_per_m: np.ndarray,
     w = w[..., used]
     c = np.asarray(attenuation_per_m, dtype=float)[used]
     s = np.asarray(spectra, dtype=float)[:, used]
-    decay = np.exp(-np.outer(c, PATH_GRID_M))             # (n_l, n_P)
+    decay = np.exp(-np.outer(c, path_grid_m(nodes)))      # (n_l, n_P)
     lead = w.shape[:-1]
     ws = (w.reshape(-1, 1, w.shape[-1]) * s[None, :, :])  # (n_w, n_s, n_l)
     out = ws @ decay                                      # (n_w, n_s, n_P)
-    return out.reshape(lead + (s.shape[0], PATH_NODES))
+    return out.reshape(lead + (s.shape[0], nodes))
 
 
 def path_to_index(path_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

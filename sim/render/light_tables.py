@@ -11,6 +11,10 @@ For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
 ``fb_sun``         (C, M, N)   sum_l W b(l) rho_m / pi E_w(l) exp(-c P): scattered once and
                                reflected once (in either order), sun
 ``fb_sky``         (C, M, N)   the same for the sky
+``ff_sun``         (C, M, M,   sum_l W rho_m rho_n / pi E_w(l) exp(-c P): reflected by object
+                   N2)         n, then by m (one interreflection), sun; N2 = 1024 nodes
+``ff_sky``         (C, M, M,   the same for the sky
+                   N2)
 =================  ==========  ===========================================================
 
 E_w is the refracted sun's normal irradiance, L_sky the sky radiance above the water (the
@@ -27,6 +31,8 @@ from .. import path_tables
 from ..scene.resolve import ResolvedScene
 
 PHASE_BINS = 2048
+#: Nodes of the path grid of the interreflection tables (their size grows with materials^2).
+INTERREFLECTION_NODES = 1024
 PHASE_WAVELENGTH_NM = 550.0
 
 
@@ -39,6 +45,8 @@ class LightTables:
     h_sky: np.ndarray
     fb_sun: np.ndarray
     fb_sky: np.ndarray
+    ff_sun: np.ndarray
+    ff_sky: np.ndarray
     phase_per_sr: np.ndarray       # bin averages over cos(theta) in [-1, 1], PHASE_BINS bins
     sampling_rate_per_m: float     # rate for sampling scattering distances
 
@@ -81,8 +89,14 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     g = path_tables.path_integrals(W, c, np.stack([l_sky, b * e_w, b * l_sky]))
     fb_sun = path_tables.path_integrals(W, c, rho * (b * e_w) / np.pi)
     fb_sky = path_tables.path_integrals(W, c, rho * (b * l_sky) / np.pi)
+    pairs = (rho[:, None, :] * rho[None, :, :]).reshape(-1, rho.shape[1])      # (m * M + n, l)
+    ff_sun = path_tables.path_integrals(W, c, pairs * e_w / np.pi, nodes=INTERREFLECTION_NODES)
+    ff_sky = path_tables.path_integrals(W, c, pairs * l_sky / np.pi, nodes=INTERREFLECTION_NODES)
+    m = rho.shape[0]
+    ff_sun = ff_sun.reshape(W.shape[0], m, m, INTERREFLECTION_NODES)
+    ff_sky = ff_sky.reshape(W.shape[0], m, m, INTERREFLECTION_NODES)
     used = np.any(W > 0, axis=0)
     rate = float(np.min(c[used]))
     f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
     return LightTables(f32(f_sun), f32(f_sky), f32(g[:, 0]), f32(g[:, 1]), f32(g[:, 2]), f32(fb_sun),
-                       f32(fb_sky), f32(phase_table(r)), rate)
+                       f32(fb_sky), f32(ff_sun), f32(ff_sky), f32(phase_table(r)), rate)

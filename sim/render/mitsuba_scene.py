@@ -25,6 +25,7 @@ from ..spectral import GRID_NM
 from .integrators.common import SceneConstants
 from .light_tables import PHASE_BINS, light_tables, phase_table
 
+SAMPLER = "independent"
 BOX_HALF_WIDTH_M = 1000.0
 BOX_DEPTH_M = 1000.0
 ENVMAP_ROWS = 2048
@@ -89,13 +90,14 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
               "near_clip": 1e-3, "far_clip": 1e5,
               "film": {"type": "hdrfilm", "width": int(width), "height": int(height),
                        "pixel_format": "luminance", "rfilter": {"type": "box"}, "sample_border": False},
-              "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)}}
+              "sampler": {"type": SAMPLER, "sample_count": int(spp), "seed": int(seed)}}
     scene_dict: dict = {"type": "scene"}
     volumetric = integrator in ("volpath", "volpathmis")
     if integrator == "beer-lambert":
         scene_dict["integrator"] = {"type": "colorshift_beer_lambert", "channel_count": n_channels,
                                     "sky_samples": int(spec["render"]["sky_samples"]),
-                                    "object_scattering": float(spec["render"]["object_scattering"])}
+                                    "object_scattering": float(spec["render"]["object_scattering"]),
+                                    "interreflection": bool(spec["render"]["interreflection"])}
     elif volumetric:
         scene_dict["integrator"] = {"type": "colorshift_channels", "channel_count": n_channels,
                                     "inner": {"type": integrator, "max_depth": int(spec["render"]["max_depth"])}}

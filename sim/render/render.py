@@ -43,40 +43,52 @@ def pass_plan(width: int, height: int, spp: int, passes: int = 0) -> list[int]:
     return [per] * (spp // per)
 
 
+class Renderer:
+    """A Mitsuba scene built once for one integrator, rendered as often as asked."""
+
+    def __init__(self, resolved: ResolvedScene, *, integrator: str | None = None):
+        from . import mitsuba_scene
+        from .variants import use_variant
+
+        t0 = time.perf_counter()
+        self.resolved = resolved
+        self.integrator = integrator or resolved.spec["render"]["integrator"]
+        self.variant = use_variant(resolved.spec["render"]["variant"])
+        pose = resolved.pose
+        self._plan_for = lambda spp: pass_plan(pose.width, pose.height, spp, resolved.spec["render"]["passes"])
+        plan = self._plan_for(int(resolved.spec["render"]["spp"]))
+        self.scene, self.n_channels = mitsuba_scene.build(resolved, integrator=self.integrator, spp=plan[0],
+                                                          seed=int(resolved.spec["render"]["seed"]))
+        self.build_s = time.perf_counter() - t0
+
+    def render(self, *, spp: int | None = None, seed: int | None = None, progress: bool = True) -> RenderResult:
+        import mitsuba as mi
+        from tqdm import tqdm
+
+        settings = self.resolved.spec["render"]
+        spp = int(spp or settings["spp"])
+        seed = int(settings["seed"] if seed is None else seed)
+        plan = self._plan_for(spp)
+        seeds = np.random.SeedSequence(seed).generate_state(len(plan))
+        total = None
+        bar = tqdm(total=spp, unit="spp", desc="render", delay=1.0, disable=not progress, leave=False)
+        t1 = time.perf_counter()
+        for k, n in enumerate(plan):
+            img = np.array(mi.render(self.scene, spp=n, seed=int(seeds[k])), dtype=np.float64)
+            total = img * n if total is None else total + img * n
+            bar.update(n)
+        bar.close()
+        t_render = time.perf_counter() - t1
+        total /= spp
+        aovs = total[..., 1:]  # channel 0 is the film's (unused) luminance
+        names = self.resolved.responses.image_names
+        linear = {name: aovs[..., 3 * i:3 * i + 3].astype(np.float32) for i, name in enumerate(names)}
+        gt = {name: aovs[..., self.n_channels + j].astype(np.float32) for j, name in enumerate(GROUND_TRUTH)}
+        timings = {"build_s": self.build_s, "render_s": t_render, "total_s": self.build_s + t_render}
+        return RenderResult(self.resolved, linear, gt, self.variant, self.integrator, spp, seed, len(plan), timings)
+
+
 def render(resolved: ResolvedScene, *, progress: bool = True, spp: int | None = None,
            seed: int | None = None, integrator: str | None = None) -> RenderResult:
     """Render ``resolved`` with its [render] settings (``spp``, ``seed``, ``integrator`` override them)."""
-    import mitsuba as mi
-    from tqdm import tqdm
-
-    from . import mitsuba_scene
-    from .variants import use_variant
-
-    settings = resolved.spec["render"]
-    spp = int(spp or settings["spp"])
-    seed = int(settings["seed"] if seed is None else seed)
-    integrator = integrator or settings["integrator"]
-    t0 = time.perf_counter()
-    variant = use_variant(settings["variant"])
-    pose = resolved.pose
-    plan = pass_plan(pose.width, pose.height, spp, settings["passes"])
-    scene, n_channels = mitsuba_scene.build(resolved, integrator=integrator, spp=plan[0], seed=seed)
-    t_build = time.perf_counter() - t0
-    seeds = np.random.SeedSequence(seed).generate_state(len(plan))
-    total = None
-    bar = tqdm(total=spp, unit="spp", desc="render", delay=1.0, disable=not progress, leave=False)
-    t1 = time.perf_counter()
-    for k, n in enumerate(plan):
-        img = np.array(mi.render(scene, spp=n, seed=int(seeds[k])), dtype=np.float64)
-        total = img * n if total is None else total + img * n
-        bar.update(n)
-    bar.close()
-    t_render = time.perf_counter() - t1
-    total /= spp
-    aovs = total[..., 1:]  # channel 0 is the film's (unused) luminance
-    linear = {}
-    for i, name in enumerate(resolved.responses.image_names):
-        linear[name] = aovs[..., 3 * i:3 * i + 3].astype(np.float32)
-    gt = {name: aovs[..., n_channels + j].astype(np.float32) for j, name in enumerate(GROUND_TRUTH)}
-    timings = {"build_s": t_build, "render_s": t_render, "total_s": time.perf_counter() - t0}
-    return RenderResult(resolved, linear, gt, variant, integrator, spp, seed, len(plan), timings)
+    return Renderer(resolved, integrator=integrator).render(spp=spp, seed=seed, progress=progress)

@@ -119,6 +119,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                  "estimate light scattered once on its way to or from an object; 0 leaves it "
                                  "out (direct light and scattering along the camera ray only: volpath with "
                                  "max_depth = 2).", 0.0, 1.0),
+        "interreflection": Key("bool", True, "beer-lambert: one bounce of light between objects (sand lighting "
+                               "a wall from below)."),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),
     },
 }

@@ -84,12 +84,16 @@ def test_render_matches_analytic_model_in_pure_water(integrator, k, spp):
     assert np.any(np.abs(_z(blocks, wrong)) > Z_MAX)
 
 
-def _scattering_scene(water: dict, **render):
+def _scattering_scene(water: dict, *, floor: bool = False, **render):
     over = {f"water__{k}": v for k, v in water.items()}
     over.update({"water__scattering": True, "camera__depth_m": 3.0, "camera__range_m": 2.0})
     over.update({f"render__{k}": v for k, v in render.items()})
     spec = _spec(**over)
     spec["objects"][0]["size_m"] = [12.0, 4.0]
+    if floor:  # bright sand 1 m below the camera: light bounces between floor and wall
+        spec["objects"].append(check_scene_dict({"camera": {"depth_m": 3.0, "range_m": 2.0}, "objects": [
+            {"kind": "sand", "material": "sand", "depth_m": 4.0, "size_m": [12.0, 8.0],
+             "ripple_height_m": 0.0, "cell_m": 0.5}]})["objects"][0])
     return resolve(spec)
 
 
@@ -104,30 +108,34 @@ WEAK = {"type": "custom", "particle_scattering_550_per_m": 0.01}        # plus a
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("water", [CLEAR, WEAK], ids=["clear", "weak"])
-def test_beer_lambert_agrees_with_volpathmis_on_the_paths_it_estimates(water):
-    # beer-lambert estimates every path with at most one scattering event and one reflection:
-    # volpathmis with max_depth = 3 (camera, two vertices, light) has those plus double
-    # scattering along the camera ray, which is below the noise in these waters.
-    bl = _block_means(_renders(_scattering_scene(water), "beer-lambert", 6, 64))
-    vp = _block_means(_renders(_scattering_scene(water, max_depth=3), "volpathmis", 6, 512))
+@pytest.mark.parametrize("water, floor", [(CLEAR, False), (WEAK, False), (CLEAR, True)],
+                         ids=["clear", "weak", "clear-with-floor"])
+def test_beer_lambert_agrees_with_volpathmis_on_the_paths_it_estimates(water, floor):
+    # beer-lambert estimates every path with three vertices (camera, two events, light) except
+    # double scattering along the camera ray: volpathmis with max_depth = 3 has those too, and
+    # the double scattering is below the noise in these waters.
+    bl = _block_means(_renders(_scattering_scene(water, floor=floor), "beer-lambert", 6, 64))
+    vp = _block_means(_renders(_scattering_scene(water, floor=floor, max_depth=3), "volpathmis", 6, 512))
     z = _agree(bl, vp)
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
-    # Negative control: without paths (c) and (d) beer-lambert is visibly too dark.
-    short = _block_means(_renders(_scattering_scene(water, object_scattering=0.0), "beer-lambert", 6, 64))
+    # Negative control: without the path it adds here ((c, d) in water, (e) with a floor)
+    # beer-lambert is visibly too dark.
+    cut = {"interreflection": False} if floor else {"object_scattering": 0.0}
+    short = _block_means(_renders(_scattering_scene(water, floor=floor, **cut), "beer-lambert", 6, 64))
     assert np.any(np.abs(_agree(short, vp)) > Z_MAX)
 
 
 @pytest.mark.slow
 def test_beer_lambert_without_object_scattering_is_volpathmis_max_depth_2():
     water = {"type": "custom", "particle_scattering_550_per_m": 0.05}
-    bl = _block_means(_renders(_scattering_scene(water, object_scattering=0.0), "beer-lambert", 6, 64))
+    bl = _block_means(_renders(_scattering_scene(water, object_scattering=0.0, interreflection=False),
+                               "beer-lambert", 6, 64))
     vp = _block_means(_renders(_scattering_scene(water, max_depth=2), "volpathmis", 6, 512))
     z = _agree(bl, vp)
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
     # Negative control: with its scattering along the camera ray switched off (same attenuation)
     # beer-lambert must be told apart from volpathmis.
-    resolved = _scattering_scene(water, object_scattering=0.0)
+    resolved = _scattering_scene(water, object_scattering=0.0, interreflection=False)
     scene_free = resolve({**resolved.spec, "sky": {**resolved.spec["sky"], "enabled": False}})
     no_sky = _block_means(_renders(scene_free, "beer-lambert", 6, 64))
     assert np.any(np.abs(_agree(no_sky, vp)) > Z_MAX)

@@ -13,11 +13,13 @@ reflection on an object is estimated, each with one sample per camera sample:
        one distance along it, then sun and sky at that point.
 (d)    sun or sky -> object -> water -> camera: at the distance of (b), one direction drawn from
        the phase function; the object it meets is lit as in (a).
+(e)    sun or sky -> object -> object -> camera: the direction of (c) meets another object,
+       which is lit as in (a) (one interreflection: sand lighting a wall from below).
 =====  ======================================================================================
 
-The phase function is the water's tabulated mixture at 550 nm. Paths that scatter twice or
-reflect twice are not estimated: in very clear water, where b/c reaches 0.3 in the blue, that
-is several percent of the blue light (``volpathmis`` has it all; see the renderer benchmark).
+The phase function is the water's tabulated mixture at 550 nm. Paths with more events are not
+estimated: in very clear water, where b/c reaches 0.3 in the blue, multiple scattering is a few
+percent of the blue light (``volpathmis`` has it all; see the renderer benchmark).
 
 Every spectral integral is a lookup in :mod:`sim.render.light_tables` by total path length, so
 no wavelength is sampled and the noise is only geometric. The outputs are the (image x channel)
@@ -43,6 +45,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         # Fraction of samples that estimate paths (c) and (d) (Russian roulette, weight 1/rate);
         # 0 leaves them out, which reproduces volpath/volpathmis with max_depth = 2.
         self.object_scattering = float(props.get("object_scattering", 0.25))
+        # Path (e), one interreflection between objects.
+        self.interreflection = bool(props.get("interreflection", True))
         self.ready = False
 
     def configure(self, consts: SceneConstants, tables: LightTables, *, sun: bool, sky: bool):
@@ -57,8 +61,9 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.n_images = self.channel_count // 3
         for name in ("f_sun", "f_sky", "fb_sun", "fb_sky"):
             setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
-        for name in ("g_sky", "h_sun", "h_sky"):
+        for name in ("g_sky", "h_sun", "h_sky", "ff_sun", "ff_sky"):
             setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
+        self.ff_nodes = tables.ff_sun.shape[-1]
         self.phase = mi.Float(tables.phase_per_sr)
         bin_width = 2.0 / PHASE_BINS
         self.phase_distribution = mi.DiscreteDistribution(mi.Float(tables.phase_per_sr * bin_width))
@@ -87,9 +92,14 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         local = mi.Vector3f(sin_t * dr.cos(phi), sin_t * dr.sin(phi), mu)
         return mi.Frame3f(axis).to_world(local)
 
-    def _add(self, acc, table, weight, mat, path, active, *, per_material=True):
-        i, f = path_index(path)
-        row = mat * self.n_nodes + i if per_material else i
+    def _add(self, acc, table, weight, mat, path, active, *, per_material=True, pair=None):
+        """acc += weight * table(path) for a per-material, material-free or per-pair table."""
+        if pair is not None:
+            i, f = path_index(path, self.ff_nodes)
+            row = (mat * self.n_materials + pair) * self.ff_nodes + i
+        else:
+            i, f = path_index(path)
+            row = mat * self.n_nodes + i if per_material else i
         for img in range(self.n_images):
             lo = dr.gather(mi.Color3f, table, row * self.n_images + img, active)
             hi = dr.gather(mi.Color3f, table, (row + 1) * self.n_images + img, active)
@@ -109,16 +119,19 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         s = -dr.log(1.0 - u * norm) / self.rate
         return s, norm / (self.rate * dr.exp(-self.rate * s))
 
-    def _light_object(self, acc, scene, sampler, si, n, mat, extra_path, weight, active, sun_table, sky_table):
+    def _light_object(self, acc, scene, sampler, si, n, mat, extra_path, weight, active, sun_table, sky_table,
+                      pair=None):
         """Sun and sky on an object point (si, normal n facing the viewer), reflected into a path
-        that has ``extra_path`` more metres of water after the object."""
+        that has ``extra_path`` more metres of water after the object. With ``pair`` (the
+        material of this point), the tables are per pair (mat = the first object's material)."""
         c = self.consts
         depth = dr.maximum(-si.p.z, 0.0)
         if self.use_sun:
             cos_i = dr.dot(n, c.to_sun)
             lit = active & (cos_i > 0)
             lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
-            self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit)
+            self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit,
+                      pair=pair)
         if self.use_sky:
             for _ in range(self.sky_samples):
                 omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
@@ -126,7 +139,7 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
                 ok = active & (cos_n > 0) & (inv_pdf > 0)
                 ok &= ~scene.ray_test(si.spawn_ray(omega), ok)
                 w = dr.select(ok, weight * c.sky_factor(omega.z) * cos_n * inv_pdf / self.sky_samples, 0.0)
-                self._add(acc, sky_table, w, mat, depth / dr.maximum(omega.z, 1e-6) + extra_path, ok)
+                self._add(acc, sky_table, w, mat, depth / dr.maximum(omega.z, 1e-6) + extra_path, ok, pair=pair)
 
     def _light_water(self, acc, scene, sampler, x, towards, extra_path, weight, mat, active, sun_table, sky_table,
                      per_material):
@@ -173,6 +186,28 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             self._add(acc, self.g_sky, dr.select(up, c.sky_factor(ray.d.z), 0.0), mat, s_surface, up,
                       per_material=False)
 
+        # One cosine-weighted direction from the object the camera sees, shared by (c) and (e).
+        need_w = self.interreflection or (self.scatters and self.object_scattering > 0)
+        if need_w:
+            w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit)))
+            ray_w = si.spawn_ray(w)
+            si_w = scene.ray_intersect(ray_w, hit)
+            sid_w = dr.reinterpret_array(mi.UInt32, si_w.shape)
+            hit_w = hit & si_w.is_valid() & (si_w.p.z < 0)
+            if c.surface_shape_id is not None:
+                hit_w &= sid_w != c.surface_shape_id
+            to_surface = dr.select(w.z > 0, -ray_w.o.z / dr.maximum(w.z, 1e-9), self.far)
+            t_w = dr.select(hit_w, dr.minimum(si_w.t, to_surface), dr.minimum(to_surface, self.far))
+
+        if self.interreflection:
+            # (e) the object met along w, lit directly; rho_p rho_y / pi in the pair table, the
+            # cosine and pdf of w cancel against pi.
+            n_w = si_w.sh_frame.n
+            n_w = dr.select(dr.dot(n_w, w) > 0, -n_w, n_w)
+            mat_w = dr.gather(mi.UInt32, c.material_of_shape, sid_w, hit_w)
+            self._light_object(acc, scene, sampler, si_w, n_w, mat, si_w.t + t, one, hit_w,
+                               self.ff_sun, self.ff_sky, pair=mat_w)
+
         if self.scatters:
             # (b) scattered once along the camera ray.
             t_end = dr.select(hit, t, dr.select(up, s_surface, self.far))
@@ -185,16 +220,13 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             if self.object_scattering > 0:
                 rr = sampler.next_1d(active) < self.object_scattering
                 inv_rr = 1.0 / self.object_scattering
-                # (c) the object lit by light scattered once in the water: a cosine-weighted
-                # direction w (weight pi after dividing rho/pi cos by the pdf cos/pi).
-                hit_c = hit & rr
-                w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit_c)))
-                origin = si.spawn_ray(w).o
-                t_w = self._segment_end(scene, origin, w, hit_c)
+                # (c) the object lit by light scattered once in the water along w (weight pi
+                # after dividing rho/pi cos by the pdf cos/pi).
+                hit_c = hit & rr & (t_w > 0)
                 s2, inv_pdf_s2 = self._sample_distance(t_w, sampler.next_1d(hit_c))
-                x2 = origin + s2 * w
+                x2 = ray_w.o + s2 * w
                 self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * inv_pdf_s2 * inv_rr, mat,
-                                  hit_c & (t_w > 0), self.fb_sun, self.fb_sky, per_material=True)
+                                  hit_c, self.fb_sun, self.fb_sky, per_material=True)
 
                 # (d) light reflected by an object and scattered once into the camera ray at x.
                 ok = ok & rr
@@ -216,4 +248,4 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
 
     def to_string(self):
         return (f"BeerLambertIntegrator[channels={self.channel_count}, sky_samples={self.sky_samples}, "
-                f"object_scattering={self.object_scattering}]")
+                f"object_scattering={self.object_scattering}, interreflection={self.interreflection}]")

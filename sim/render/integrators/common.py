@@ -77,11 +77,11 @@ class SceneConstants:
         return omega, dr.select(pmf > 0, 1.0 / pdf, 0.0)
 
 
-def path_index(path_m):
-    """Grid index and interpolation weight on sim.path_tables.PATH_GRID_M."""
+def path_index(path_m, nodes: int = path_tables.PATH_NODES):
+    """Grid index and interpolation weight on the path grid of ``nodes`` nodes."""
     p = dr.clip(path_m, 0.0, path_tables.PATH_MAX_M)
-    u = dr.log(1.0 + p / path_tables.PATH_SCALE_M) * ((path_tables.PATH_NODES - 1) / path_tables.U_MAX)
-    i = dr.minimum(mi.UInt32(dr.floor(u)), path_tables.PATH_NODES - 2)
+    u = dr.log(1.0 + p / path_tables.PATH_SCALE_M) * ((nodes - 1) / path_tables.U_MAX)
+    i = dr.minimum(mi.UInt32(dr.floor(u)), nodes - 2)
     return i, u - mi.Float(i)
 
 

@@ -1,0 +1,428 @@
+"""The thesis's method, exactly as its MATLAB appendix computes it.
+
+J. A. Jones, 'A new technique for robot vision in autonomous underwater vehicles using the colour
+shift in underwater imaging', M.S. thesis, Naval Postgraduate School (2017), chapter III (eq. 3.2),
+chapter IV (eq. 4.1-4.3, Table 3) and the appendix (MATLAB code). No DOI; DTIC, approved for
+public release.
+
+What the appendix does, line by line, for images U (unfiltered) and F (filtered), both
+``double(imread(...))`` so 0-255 for 8-bit JPEG frames:
+
+1. If the widths differ, F is cropped to U's size from the top-left corner (``imcrop``). Here a
+   size mismatch is an error unless ``crop=True``.
+2. The difference image ``F - U`` (signed; ``imshow(uint8(...))`` later clips it to 0-255).
+3. Per channel c with phi_c (1/m): ``Shift = log(F./U) / (-phi_c)`` evaluated on *all three*
+   channels, then ``min_c``, ``max_c`` = min and max of its finite values over all three
+   channels, then only column c's ``+Inf`` (F = 0 < U) become ``max_c`` and its ``-Inf``
+   (U = 0 < F) become ``min_c``. ``0/0`` gives NaN, which stays NaN. If there are infinities
+   but no finite value anywhere, MATLAB's assignment of an empty min fails; so does this port.
+4. ``RGB = Red + Green + Blue`` (NaN propagates).
+5. Figures: ``mesh(fliplr(map))`` straight on (``view(180,90)``) for red, rotated
+   (``view(150,70)``) for red, green, blue and RGB, the RGB one with z limits [min_Red, max_Blue]
+   (:mod:`estimator.figures`).
+
+Where the appendix and the text disagree (the appendix wins by default):
+
+* Sign. Eq. 3.2 is d_r = -(1/phi) ln(R_u/R_f); the appendix computes log(F/U)/(-phi) =
+  +(1/phi) ln(U/F) = -d_r. ``sign="equation"`` gives eq. 3.2 instead. The text reads its maps as
+  "bright yellow (high value) = close", which is the appendix's sign if d_r is a distance: the
+  maps' claimed ``sense`` is -1 (larger = nearer) with the appendix sign, +1 with eq. 3.2's.
+  The physics says otherwise: behind a red filter, ln(U/F) per channel *grows* with the light's
+  path (the band's light shifts to the wavelengths the filter passes less), so with the
+  appendix sign a larger value is farther. The validation harness measures which is right.
+* phi. The appendix uses 0.00689 for red and green and 0.00331 for blue; Table 3 prints 0.00689
+  (620 nm), 0.0331 (510 nm) and 0.00639 (440 nm): ``coefficients="table3"``. Both rest on a
+  1/cm value read as 1/m (DESIGN.md section 1); ``"corrected"`` uses the absorption of this
+  sea water at 620/510/440 nm (:func:`sim.thesis.corrected`: 27.55 C, 34.60 PSU, about
+  0.27, 0.035 and 0.007 1/m). Eq. 4.1's 0.14517 "with d in mm" is 1/phi_620 = 145.14 m.
+* The text divides "the R value from the unfiltered image by the R value from the filtered
+  image" (U/F); the appendix computes F./U.
+* The text says pixels whose value "exceed a threshold" were set to "a nominal value"; the
+  appendix replaces exactly the infinities, by the extreme finite values.
+
+Speed: for 8-bit images each channel's map is a look-up in a 65536-entry table of
+``log(f/u)/(-phi)`` indexed by ``f * 256 + u``, in row blocks that stay in cache; the values are
+the same doubles the formula gives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+
+import numpy as np
+
+from sim.errors import InputError, check_choice
+
+from .inputs import CHANNELS, check_pair
+
+COEFFICIENTS = ("appendix", "table3", "corrected")
+SIGNS = ("appendix", "equation")
+MAP_KEYS = ("red", "green", "blue", "rgb")
+
+
+def phi_per_m(coefficients="appendix") -> dict[str, float]:
+    """phi per colour channel, 1/m: ``"appendix"``, ``"table3"``, ``"corrected"`` or a mapping
+    ``{"red": .., "green": .., "blue": ..}`` of positive numbers."""
+    from sim import thesis as th
+
+    if isinstance(coefficients, Mapping):
+        missing = [c for c in CHANNELS if c not in coefficients]
+        extra = sorted(set(coefficients) - set(CHANNELS))
+        if missing or extra:
+            raise InputError("coefficients must give phi (1/m) for exactly red, green and blue"
+                             + (f"; missing {', '.join(missing)}" if missing else "")
+                             + (f"; unknown {', '.join(extra)}" if extra else ""))
+        out = {}
+        for c in CHANNELS:
+            try:
+                v = float(coefficients[c])
+            except (TypeError, ValueError):
+                raise InputError(f"phi for {c} must be a number, not {coefficients[c]!r}") from None
+            if not np.isfinite(v) or v == 0:
+                raise InputError(f"phi for {c} = {coefficients[c]!r} 1/m; it must be finite and "
+                                 "non-zero")
+            out[c] = v
+        return out
+    check_choice(coefficients, COEFFICIENTS, name="thesis coefficients")
+    if coefficients == "appendix":
+        return dict(th.APPENDIX_PHI_PER_M)
+    if coefficients == "table3":
+        return {"red": th.TABLE3[620].phi_per_m, "green": th.TABLE3[510].phi_per_m,
+                "blue": th.TABLE3[440].phi_per_m}
+    wl = {"red": 620.0, "green": 510.0, "blue": 440.0}
+    return {c: float(th.corrected(wl[c])) for c in CHANNELS}
+
+
+@dataclass(frozen=True, eq=False)
+class ThesisMaps(Mapping):
+    """The appendix's outputs: a mapping with keys ``red``, ``green``, ``blue``, ``rgb``
+    (H x W float64) and ``difference`` (F - U, H x W x 3: int16 for 8-bit input, int32 for
+    16-bit, float64 for floats: the same numbers MATLAB's doubles hold)."""
+
+    red: np.ndarray
+    green: np.ndarray
+    blue: np.ndarray
+    rgb: np.ndarray
+    difference: np.ndarray
+    phi_per_m: dict
+    sign: str
+    replaced: dict = field(default_factory=dict)      # "red.+inf" -> count set to max_red ...
+    zero_over_zero: dict = field(default_factory=dict)  # channel -> count of NaN pixels
+    computed_limits: dict | None = None               # None: from the maps, on first use
+
+    _KEYS = ("red", "green", "blue", "rgb", "difference")
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
+
+    @cached_property
+    def limits(self) -> dict:
+        """Per key (min, max) as the appendix computes them (``min_Red``, ``max_Red``, ...);
+        ``rgb``: the z limits its RGB figure uses, (min_Red, max_Blue)."""
+        lim = self.computed_limits
+        if lim is None:
+            lim = _limits_from_maps({c: self[c] for c in CHANNELS},
+                                    _divisors(self.phi_per_m, self.sign))
+        lim = dict(lim)
+        lim["rgb"] = (lim["red"][0], lim["blue"][1])
+        return lim
+
+    def __getitem__(self, key):
+        if key not in self._KEYS:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self):
+        return iter(self._KEYS)
+
+    def __len__(self):
+        return len(self._KEYS)
+
+
+def _difference(u: np.ndarray, f: np.ndarray) -> np.ndarray:
+    if u.dtype == np.uint8:
+        return np.subtract(f, u, dtype=np.int16)
+    if u.dtype == np.uint16:
+        return np.subtract(f, u, dtype=np.int32)
+    return np.subtract(f, u, dtype=np.float64)
+
+
+def _divisors(phi: dict, sign: str) -> dict:
+    # appendix: log(F./U) / (-phi); eq. 3.2: -(1/phi) ln(U/F) = log(F/U) / phi
+    return {c: (-phi[c] if sign == "appendix" else phi[c]) for c in CHANNELS}
+
+
+def _limits(lmin, lmax, div) -> dict:
+    out = {}
+    for c in CHANNELS:
+        a, b = lmin / div[c], lmax / div[c]
+        out[c] = (min(a, b), max(a, b))
+    return out
+
+
+def _no_finite_error():
+    return InputError("no pixel has a finite ratio F/U in any channel (every value is 0 in one "
+                      "image or the other), so the appendix's min and max, which replace the "
+                      "infinities, do not exist; MATLAB stops here too")
+
+
+def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appendix",
+             crop: bool = False, out: dict | None = None) -> ThesisMaps:
+    """The appendix's maps for one pair (see the module docstring for its semantics).
+
+    ``unfiltered``, ``filtered``: H x W x 3 arrays, uint8, uint16 or float (values as MATLAB's
+    ``double(imread(...))``: not rescaled). ``coefficients``: ``"appendix"`` (default),
+    ``"table3"``, ``"corrected"`` or a mapping of phi per channel (1/m). ``sign``:
+    ``"appendix"`` (default, log(F/U)/(-phi)) or ``"equation"`` (eq. 3.2). ``crop``: cut the
+    filtered image to the unfiltered one's size, as the appendix did silently. ``out``: optional
+    preallocated H x W float64 C-contiguous arrays for ``red``, ``green``, ``blue``, ``rgb``
+    (for frame loops); they are overwritten and returned.
+    """
+    check_choice(sign, SIGNS, name="thesis sign")
+    u, f = check_pair(unfiltered, filtered, crop=crop)
+    phi = phi_per_m(coefficients)
+    div = _divisors(phi, sign)
+    h, w = u.shape[:2]
+    bufs = _output_buffers(out, (h, w))
+    if u.dtype == np.uint8:
+        limits, replaced, nan_counts = _maps_uint8(u, f, div, bufs)
+    else:
+        limits, replaced, nan_counts = _maps_float(u, f, div, bufs)
+    return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], _difference(u, f),
+                      phi, sign, replaced, nan_counts, limits)
+
+
+def _output_buffers(out, shape) -> dict:
+    bufs = {}
+    for key in MAP_KEYS:
+        arr = None if out is None else out.get(key)
+        if arr is None:
+            arr = np.empty(shape, dtype=np.float64)
+        elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
+              or not arr.flags.c_contiguous or not arr.flags.writeable):
+            raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
+                             f"shape {shape}")
+        bufs[key] = arr
+    return bufs
+
+
+def _maps_float(u, f, div, bufs):
+    """uint16 and float input: the formula on the whole arrays."""
+    uf = u.astype(np.float64, copy=False)
+    ff = f.astype(np.float64, copy=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lr = np.log(ff / uf)                      # MATLAB's log(F./U), all three channels
+    finite = np.isfinite(lr)
+    any_inf = bool(np.any(np.isinf(lr)))
+    if finite.any():
+        lmin, lmax = float(lr[finite].min()), float(lr[finite].max())
+    elif any_inf:
+        raise _no_finite_error()
+    else:
+        lmin = lmax = np.nan
+    limits = _limits(lmin, lmax, div)
+    replaced, nans = {}, {}
+    for k, c in enumerate(CHANNELS):
+        o = bufs[c]
+        np.divide(lr[..., k], div[c], out=o)
+        pos, neg = o == np.inf, o == -np.inf
+        replaced[f"{c}.+inf"] = int(np.count_nonzero(pos))
+        replaced[f"{c}.-inf"] = int(np.count_nonzero(neg))
+        o[pos] = limits[c][1]
+        o[neg] = limits[c][0]
+        nans[c] = int(np.count_nonzero(np.isnan(o)))
+    np.add(bufs["red"], bufs["green"], out=bufs["rgb"])
+    np.add(bufs["rgb"], bufs["blue"], out=bufs["rgb"])
+    return limits, replaced, nans
+
+
+# ---------------------------------------------------------------------------------------------
+# 8-bit fast path
+
+
+@lru_cache(maxsize=1)
+def _log_ratio_table() -> np.ndarray:
+    """log(f ./ u) for every 8-bit pair, at index f * 256 + u (MATLAB's operation order)."""
+    idx = np.arange(65536)
+    fv = (idx >> 8).astype(np.float64)
+    uv = (idx & 255).astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.log(fv / uv)
+    t.setflags(write=False)
+    return t
+
+
+@lru_cache(maxsize=16)
+def _scaled_table(div: float) -> np.ndarray:
+    with np.errstate(invalid="ignore"):
+        t = _log_ratio_table() / div
+    t.setflags(write=False)
+    return t
+
+
+@lru_cache(maxsize=16)
+def _provisional_table(div: float) -> np.ndarray:
+    """The scaled table with the infinities turned into NaN (so min/max skip them)."""
+    t = _scaled_table(div).copy()
+    t[np.isinf(t)] = np.nan
+    t.setflags(write=False)
+    return t
+
+
+def _rows_per_block(width: int) -> int:
+    return max(1, 16384 // max(1, width))
+
+
+def _exact_log_ratio(value: float, div: float) -> float:
+    """The table's log(f/u) whose scaled value is ``value`` (exact: no division undone)."""
+    return float(_log_ratio_table()[np.flatnonzero(_scaled_table(div) == value)[0]])
+
+
+def _limits_from_maps(maps: dict, div: dict) -> dict:
+    """The appendix's (min, max) per channel, from finished 8-bit maps with no replacements."""
+    found = []
+    for c in CHANNELS:
+        m = maps[c]
+        if m.size:
+            a, b = np.fmin.reduce(m, axis=None), np.fmax.reduce(m, axis=None)
+            found += [_exact_log_ratio(float(v), div[c]) for v in (a, b) if np.isfinite(v)]
+    if not found:
+        return _limits(np.nan, np.nan, div)
+    return _limits(min(found), max(found), div)
+
+
+class _Blocks:
+    """Row blocks of an 8-bit pair with their table indices f * 256 + u (all three channels)."""
+
+    def __init__(self, u, f):
+        self.u, self.f = u, f
+        h, w = u.shape[:2]
+        self.rows = _rows_per_block(w)
+        self.q16 = np.empty((self.rows, w, 3), dtype=np.uint16)
+        self.idx = np.empty((self.rows, w, 3), dtype=np.intp)
+        self.h = h
+
+    def ranges(self):
+        for r0 in range(0, self.h, self.rows):
+            yield r0, min(self.h, r0 + self.rows)
+
+    def index(self, r0, r1):
+        q = self.q16[: r1 - r0]
+        np.left_shift(self.f[r0:r1], 8, out=q, dtype=np.uint16)
+        np.bitwise_or(q, self.u[r0:r1], out=q, casting="unsafe")
+        ii = self.idx[: r1 - r0]
+        np.copyto(ii, q)
+        return ii
+
+
+def _sum_rgb(bufs, r0, r1):
+    rgb = bufs["rgb"][r0:r1]
+    np.add(bufs["red"][r0:r1], bufs["green"][r0:r1], out=rgb)
+    np.add(rgb, bufs["blue"][r0:r1], out=rgb)
+
+
+def _maps_uint8(u, f, div, bufs):
+    blocks = _Blocks(u, f)
+    outs = tuple(bufs[c] for c in CHANNELS)
+    replaced = {f"{c}.{s}": 0 for c in CHANNELS for s in ("+inf", "-inf")}
+    nans = {c: 0 for c in CHANNELS}
+    if u.min() > 0 and f.min() > 0:
+        # No zero anywhere: every ratio is finite, nothing to replace; one pass.
+        tables = [_scaled_table(div[c]) for c in CHANNELS]
+        for r0, r1 in blocks.ranges():
+            ii = blocks.index(r0, r1)
+            for k in range(3):
+                np.take(tables[k], ii[..., k], mode="clip", out=outs[k][r0:r1])
+            _sum_rgb(bufs, r0, r1)
+        return None, replaced, nans          # limits: computed from the maps when asked for
+
+    # Zeros somewhere: first the maps with the infinities as NaN and their finite extremes...
+    prov = [_provisional_table(div[c]) for c in CHANNELS]
+    lo, hi = [np.inf] * 3, [-np.inf] * 3
+    flagged = []
+    for r0, r1 in blocks.ranges():
+        ii = blocks.index(r0, r1)
+        for k in range(3):
+            o = outs[k][r0:r1]
+            np.take(prov[k], ii[..., k], mode="clip", out=o)
+            a, b = np.fmin.reduce(o, axis=None), np.fmax.reduce(o, axis=None)
+            lo[k] = a if a < lo[k] else lo[k]
+            hi[k] = b if b > hi[k] else hi[k]
+        if f[r0:r1].min() == 0 or u[r0:r1].min() == 0:
+            flagged.append((r0, r1))
+        else:
+            _sum_rgb(bufs, r0, r1)
+    found = [_exact_log_ratio(float(v), div[c]) for k, c in enumerate(CHANNELS)
+             for v in (lo[k], hi[k]) if np.isfinite(v)]
+    counts = []
+    for r0, r1 in flagged:
+        for k in range(3):
+            fz, uz = f[r0:r1, :, k] == 0, u[r0:r1, :, k] == 0
+            both = int(np.count_nonzero(fz & uz))
+            counts.append((k, both, int(np.count_nonzero(fz)) - both,
+                           int(np.count_nonzero(uz)) - both))
+    if not found:
+        if any(n_f or n_u for _, _, n_f, n_u in counts):
+            raise _no_finite_error()
+        limits = _limits(np.nan, np.nan, div)
+    else:
+        limits = _limits(min(found), max(found), div)
+    for k, both, n_f, n_u in counts:
+        c = CHANNELS[k]
+        nans[c] += both
+        # F = 0 < U: log(0) = -inf, over the divisor's sign
+        replaced[f"{c}.+inf"] += n_f if div[c] < 0 else n_u
+        replaced[f"{c}.-inf"] += n_u if div[c] < 0 else n_f
+    # ...then, in the blocks with zeros, the infinities replaced as the appendix does.
+    fill = []
+    for c in CHANNELS:
+        lo_c, hi_c = limits[c]
+        # F = 0 < U: log(0) = -inf -> over -phi +inf -> max; U = 0 < F: the other way round.
+        fill.append((hi_c, lo_c) if div[c] < 0 else (lo_c, hi_c))
+    for r0, r1 in flagged:
+        for k in range(3):
+            o = outs[k][r0:r1]
+            fz, uz = f[r0:r1, :, k] == 0, u[r0:r1, :, k] == 0
+            np.copyto(o, fill[k][0], where=fz)
+            np.copyto(o, fill[k][1], where=uz)
+            np.copyto(o, np.nan, where=fz & uz)
+        _sum_rgb(bufs, r0, r1)
+    return limits, replaced, nans
+
+
+# ---------------------------------------------------------------------------------------------
+# The uniform entry point
+
+
+def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str = "appendix",
+        crop: bool = False, channel: str = "red", out: dict | None = None):
+    """:func:`estimate` as an :class:`~estimator.result.EstimateResult` (primary: ``channel``,
+    the red map by default: "the analysis focuses on the R matrices")."""
+    from .result import EstimateResult
+
+    check_choice(channel, MAP_KEYS, name="thesis primary map")
+    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop, out=out)
+    maps = {k: m[k] for k in MAP_KEYS}
+    prim = maps[channel]
+    valid = ~np.isnan(prim)
+    sense = -1 if sign == "appendix" else 1
+    phi_txt = ", ".join(f"{c} {m.phi_per_m[c]:.5g}" for c in CHANNELS)
+    n_rep = sum(m.replaced.values())
+    notes = (
+        f"thesis appendix, sign {sign!r}: map = "
+        + ("log(F/U)/(-phi)" if sign == "appendix" else "-(1/phi) ln(U/F) (eq. 3.2)")
+        + f"; phi (1/m): {phi_txt}",
+        f"sense {sense:+d} is the thesis's reading ('bright yellow = close' with the appendix "
+        "sign); our spectral model predicts ln(U/F) grows with path behind a red filter, i.e. "
+        "the opposite",
+        f"{n_rep} pixel-channels had F or U = 0 and were set to the extreme finite values "
+        "(the appendix's rule); 0/0 stays NaN",
+    )
+    info = {"limits": {k: [float(a), float(b)] for k, (a, b) in m.limits.items()},
+            "phi_per_m": m.phi_per_m, "sign": sign,
+            "coefficients": coefficients if isinstance(coefficients, str) else "custom",
+            "replaced": m.replaced, "zero_over_zero": m.zero_over_zero}
+    return EstimateResult("thesis", maps, channel, sense, valid,
+                          {"zero_over_zero": int(prim.size - np.count_nonzero(valid))},
+                          "relative", notes, info, {"difference": m.difference})

@@ -185,27 +185,32 @@ class Calibration:
         return v / self.top if self.bit_depth is not None and np.asarray(values).dtype.kind == "u" \
             else v
 
-    def fraction_of_full_well(self, values):
-        """Signal before white balance as a fraction of the full well (processed input)."""
+    def _gains(self, channel):
+        g = np.asarray(self.white_balance_gains)
+        return g if channel is None else g[int(channel)]
+
+    def fraction_of_full_well(self, values, channel=None):
+        """Signal before white balance as a fraction of the full well (processed input).
+        ``values``: (..., 3) arrays, or one channel's values with ``channel`` = 0, 1 or 2."""
         v = self._encoded(values)
         lin = srgb_decode(v) if self.encoding == "srgb" else v
-        return lin / np.asarray(self.white_balance_gains)
+        return lin / self._gains(channel)
 
-    def linear(self, values):
+    def linear(self, values, channel=None):
         """Linear camera RGB (radiance units when the exposure is known, else up to a scale)."""
         if self.kind == "radiance":
             return np.asarray(values, dtype=np.float64)
-        s = self.fraction_of_full_well(values)
+        s = self.fraction_of_full_well(values, channel)
         return s / (self.exposure_scale if self.exposure_scale is not None else 1.0)
 
-    def log_sigma(self, values):
+    def log_sigma(self, values, channel=None):
         """Standard deviation of ln(value) per value, from the noise model (inf where zero)."""
         if self.kind == "radiance":
             v = np.asarray(values, dtype=np.float64)
             return np.where(v > 0, float(self.relative_noise), np.inf)
         v = self._encoded(values)
-        s = self.fraction_of_full_well(values)
-        gains = np.asarray(self.white_balance_gains)
+        s = self.fraction_of_full_well(values, channel)
+        gains = self._gains(channel)
         fw = float(self.full_well_electrons)
         var = np.zeros_like(s)
         if self.noise:
@@ -217,26 +222,27 @@ class Calibration:
             out = np.sqrt(var) / s
         return np.where(s > 0, out, np.inf)
 
-    def saturation_code(self):
+    def saturation_code(self, channel=None):
         """Per channel, the lowest value that a full (clipped) well can produce."""
         if self.kind == "radiance":
-            return np.full(3, np.inf)
-        level = np.minimum(1.0, np.asarray(self.white_balance_gains))
+            return np.full(3, np.inf) if channel is None else np.inf
+        level = np.minimum(1.0, self._gains(channel))
         enc = srgb_encode(level) if self.encoding == "srgb" else level
         if self.bit_depth is None:
             return enc * (1 - 1e-9)
         return np.floor(enc * self.top + 0.5)
 
-    def status(self, values, *, min_snr: float):
+    def status(self, values, *, min_snr: float, channel=None):
         """uint8 reason code per value: OK, SATURATED, ZERO or BELOW_NOISE_FLOOR."""
         vals = np.asarray(values)
         code = np.zeros(vals.shape, dtype=np.uint8)
-        sigma = self.log_sigma(vals)
+        sigma = self.log_sigma(vals, channel)
         with np.errstate(divide="ignore"):
             snr = 1.0 / sigma
+        fv = vals.astype(np.float64)
         code[snr < float(min_snr)] = BELOW_NOISE_FLOOR
-        code[vals.astype(np.float64) <= 0] = ZERO
-        code[vals.astype(np.float64) >= self.saturation_code()] = SATURATED
+        code[fv <= 0] = ZERO
+        code[fv >= self.saturation_code(channel)] = SATURATED
         return code
 
     def describe(self) -> dict:
@@ -245,3 +251,10 @@ class Calibration:
                 "white_balance_gains": list(self.white_balance_gains), "noise": self.noise,
                 "full_well_electrons": self.full_well_electrons,
                 "read_noise_electrons": self.read_noise_electrons, "jpeg": self.jpeg}
+
+
+def combine_status(a, b):
+    """The pair's reason: OK only if both are; otherwise the more important (lower) code."""
+    a = np.asarray(a, dtype=np.uint8)
+    b = np.asarray(b, dtype=np.uint8)
+    return np.where(a == OK, b, np.where(b == OK, a, np.minimum(a, b))).astype(np.uint8)

@@ -108,13 +108,40 @@ class ThesisMaps(Mapping):
     difference: np.ndarray
     phi_per_m: dict
     sign: str
-    replaced: dict = field(default_factory=dict)      # "red.+inf" -> count set to max_red ...
-    zero_over_zero: dict = field(default_factory=dict)  # channel -> count of NaN pixels
-    computed_limits: dict | None = None               # None: from the maps, on first use
+    counted: tuple | None = None           # (replaced, zero_over_zero), or None: count later
+    computed_limits: dict | None = None    # None: from the maps, on first use
+    inputs: tuple | None = None            # (U, F) as given, for counting later
 
     _KEYS = ("red", "green", "blue", "rgb", "difference")
     __eq__ = object.__eq__
     __hash__ = object.__hash__
+
+    @cached_property
+    def _counts(self):
+        if self.counted is not None:
+            return self.counted
+        u, f = self.inputs
+        replaced, nans = {}, {}
+        for k, c in enumerate(CHANNELS):
+            fz, uz = f[..., k] == 0, u[..., k] == 0
+            both = int(np.count_nonzero(fz & uz))
+            n_f, n_u = int(np.count_nonzero(fz)) - both, int(np.count_nonzero(uz)) - both
+            appendix_sign = self.sign == "appendix"
+            replaced[f"{c}.+inf"] = n_f if appendix_sign else n_u
+            replaced[f"{c}.-inf"] = n_u if appendix_sign else n_f
+            nans[c] = both
+        return replaced, nans
+
+    @property
+    def replaced(self) -> dict:
+        """``"red.+inf"`` -> number of pixels whose +inf became max_Red, and so on. Counted on
+        first use (8-bit input with zeros), from the input arrays as they are then."""
+        return self._counts[0]
+
+    @property
+    def zero_over_zero(self) -> dict:
+        """Channel -> number of 0/0 pixels (NaN in the map)."""
+        return self._counts[1]
 
     @cached_property
     def limits(self) -> dict:
@@ -186,11 +213,11 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     h, w = u.shape[:2]
     bufs = _output_buffers(out, (h, w))
     if u.dtype == np.uint8:
-        limits, replaced, nan_counts = _maps_uint8(u, f, div, bufs)
+        limits, counted = _maps_uint8(u, f, div, bufs)
     else:
-        limits, replaced, nan_counts = _maps_float(u, f, div, bufs)
+        limits, counted = _maps_float(u, f, div, bufs)
     return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], _difference(u, f),
-                      phi, sign, replaced, nan_counts, limits)
+                      phi, sign, counted, limits, None if counted is not None else (u, f))
 
 
 def _output_buffers(out, shape) -> dict:
@@ -234,7 +261,7 @@ def _maps_float(u, f, div, bufs):
         nans[c] = int(np.count_nonzero(np.isnan(o)))
     np.add(bufs["red"], bufs["green"], out=bufs["rgb"])
     np.add(bufs["rgb"], bufs["blue"], out=bufs["rgb"])
-    return limits, replaced, nans
+    return limits, (replaced, nans)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -325,8 +352,6 @@ def _sum_rgb(bufs, r0, r1):
 def _maps_uint8(u, f, div, bufs):
     blocks = _Blocks(u, f)
     outs = tuple(bufs[c] for c in CHANNELS)
-    replaced = {f"{c}.{s}": 0 for c in CHANNELS for s in ("+inf", "-inf")}
-    nans = {c: 0 for c in CHANNELS}
     if u.min() > 0 and f.min() > 0:
         # No zero anywhere: every ratio is finite, nothing to replace; one pass.
         tables = [_scaled_table(div[c]) for c in CHANNELS]
@@ -335,7 +360,8 @@ def _maps_uint8(u, f, div, bufs):
             for k in range(3):
                 np.take(tables[k], ii[..., k], mode="clip", out=outs[k][r0:r1])
             _sum_rgb(bufs, r0, r1)
-        return None, replaced, nans          # limits: computed from the maps when asked for
+        zero = {c: 0 for c in CHANNELS}
+        return None, ({f"{c}.{s}": 0 for c in CHANNELS for s in ("+inf", "-inf")}, zero)
 
     # Zeros somewhere: first the maps with the infinities as NaN and their finite extremes...
     prov = [_provisional_table(div[c]) for c in CHANNELS]
@@ -355,40 +381,25 @@ def _maps_uint8(u, f, div, bufs):
             _sum_rgb(bufs, r0, r1)
     found = [_exact_log_ratio(float(v), div[c]) for k, c in enumerate(CHANNELS)
              for v in (lo[k], hi[k]) if np.isfinite(v)]
-    counts = []
-    for r0, r1 in flagged:
-        for k in range(3):
-            fz, uz = f[r0:r1, :, k] == 0, u[r0:r1, :, k] == 0
-            both = int(np.count_nonzero(fz & uz))
-            counts.append((k, both, int(np.count_nonzero(fz)) - both,
-                           int(np.count_nonzero(uz)) - both))
     if not found:
-        if any(n_f or n_u for _, _, n_f, n_u in counts):
+        if any(np.any((f[r0:r1] == 0) != (u[r0:r1] == 0)) for r0, r1 in flagged):
             raise _no_finite_error()
         limits = _limits(np.nan, np.nan, div)
     else:
         limits = _limits(min(found), max(found), div)
-    for k, both, n_f, n_u in counts:
-        c = CHANNELS[k]
-        nans[c] += both
-        # F = 0 < U: log(0) = -inf, over the divisor's sign
-        replaced[f"{c}.+inf"] += n_f if div[c] < 0 else n_u
-        replaced[f"{c}.-inf"] += n_u if div[c] < 0 else n_f
-    # ...then, in the blocks with zeros, the infinities replaced as the appendix does.
-    fill = []
+    # ...then the blocks with zeros again, with the infinities replaced as the appendix does.
+    final = []
     for c in CHANNELS:
-        lo_c, hi_c = limits[c]
-        # F = 0 < U: log(0) = -inf -> over -phi +inf -> max; U = 0 < F: the other way round.
-        fill.append((hi_c, lo_c) if div[c] < 0 else (lo_c, hi_c))
+        t = _scaled_table(div[c]).copy()
+        t[t == np.inf] = limits[c][1]
+        t[t == -np.inf] = limits[c][0]
+        final.append(t)
     for r0, r1 in flagged:
+        ii = blocks.index(r0, r1)
         for k in range(3):
-            o = outs[k][r0:r1]
-            fz, uz = f[r0:r1, :, k] == 0, u[r0:r1, :, k] == 0
-            np.copyto(o, fill[k][0], where=fz)
-            np.copyto(o, fill[k][1], where=uz)
-            np.copyto(o, np.nan, where=fz & uz)
+            np.take(final[k], ii[..., k], mode="clip", out=outs[k][r0:r1])
         _sum_rgb(bufs, r0, r1)
-    return limits, replaced, nans
+    return limits, None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -408,7 +419,6 @@ def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str =
     valid = ~np.isnan(prim)
     sense = -1 if sign == "appendix" else 1
     phi_txt = ", ".join(f"{c} {m.phi_per_m[c]:.5g}" for c in CHANNELS)
-    n_rep = sum(m.replaced.values())
     notes = (
         f"thesis appendix, sign {sign!r}: map = "
         + ("log(F/U)/(-phi)" if sign == "appendix" else "-(1/phi) ln(U/F) (eq. 3.2)")
@@ -416,13 +426,12 @@ def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str =
         f"sense {sense:+d} is the thesis's reading ('bright yellow = close' with the appendix "
         "sign); our spectral model predicts ln(U/F) grows with path behind a red filter, i.e. "
         "the opposite",
-        f"{n_rep} pixel-channels had F or U = 0 and were set to the extreme finite values "
-        "(the appendix's rule); 0/0 stays NaN",
+        "pixel-channels with F or U = 0 are set to the extreme finite values (the appendix's "
+        "rule; counts in extras['thesis_maps'].replaced); 0/0 stays NaN (masked)",
     )
-    info = {"limits": {k: [float(a), float(b)] for k, (a, b) in m.limits.items()},
-            "phi_per_m": m.phi_per_m, "sign": sign,
-            "coefficients": coefficients if isinstance(coefficients, str) else "custom",
-            "replaced": m.replaced, "zero_over_zero": m.zero_over_zero}
+    info = {"phi_per_m": m.phi_per_m, "sign": sign,
+            "coefficients": coefficients if isinstance(coefficients, str) else "custom"}
     return EstimateResult("thesis", maps, channel, sense, valid,
                           {"zero_over_zero": int(prim.size - np.count_nonzero(valid))},
-                          "relative", notes, info, {"difference": m.difference})
+                          "relative", notes, info,
+                          {"difference": m.difference, "thesis_maps": m})

@@ -1,0 +1,465 @@
+"""Colour-shift ranging done right: per-channel effective attenuation, linear signal, masks.
+
+The thesis's idea, kept: in each colour channel the ratio of the unfiltered to the filtered
+value depends on how much water the light crossed. What changes:
+
+1. Pixel values are linearised (sRGB decoded, or linear/RAW input taken as is) and the
+   exposure scale and white-balance gains of each image are divided out when the metadata
+   gives them (:class:`estimator.inputs.Calibration`). Without them the log ratio has an unknown
+   offset and the result is relative.
+2. The ratio's dependence on path comes from the spectral model of this camera, this filter,
+   this water and this daylight (:mod:`estimator.attenuation`): per channel,
+   g_k(P) = ln(U_k/F_k) for a grey surface, whose slope is the difference of two wide-band
+   effective attenuations (Akkaynak & Treibitz, CVPR 2018, DOI 10.1109/CVPR.2018.00703). A
+   single wavelength's coefficient (the thesis's phi) would predict no dependence at all.
+   Each channel's measured log ratio is inverted on the monotone branch of g_k, giving a path
+   estimate P_k (m of water, surface -> object -> camera) with a standard error from the noise
+   model, sigma_P = sigma_m / |g_k'(P)|.
+3. The channels are combined by inverse-variance weighting: P = sum w_k P_k / sum w_k,
+   w_k = 1 / sigma_Pk^2, sigma_P = (sum w_k)^-1/2. Red carries most of the information behind a
+   red filter (|g'| ~ 0.03 /m in clear water, green ~ 0.01, blue ~ 0.001).
+4. Pixel-channels with no usable signal are masked, never clamped: ``saturated`` (the code a
+   full well gives), ``zero``, ``below_noise_floor`` (SNR < ``min_snr`` in either image),
+   ``outside_model`` (a log ratio the model cannot produce on its monotone branch). The result
+   counts them per channel (``"red.zero"``, ...) and counts pixels with no usable channel at all.
+5. Optionally (``segment=True``), open water and bright bottom (sand) are found from the blue
+   channel, as the thesis recommends, and masked (:func:`segment_blue`).
+
+The model assumes a grey surface within each channel's band, direct sun and sky light only
+(no backscatter, no forward scattering into the beam), and a surface orientation (``normal``)
+that sets the sun/sky balance; the sky's extra path below the surface uses the camera's depth
+as the object's (``depth_hint_m``). Each is a source of error the validation harness measures.
+
+Speed: for 8-bit pairs every per-channel quantity is a function of the two codes only, so it is
+tabulated once per calibration over the 65536 code pairs and looked up per pixel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import InputError, check_choice
+
+from . import attenuation as att
+from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, SATURATED, ZERO,
+                     Calibration, check_pair, combine_status)
+from .result import EstimateResult
+
+MAP_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
+NORMALS = ("auto", "camera-axis", "up")
+
+
+# ---------------------------------------------------------------------------------------------
+# Setting up the model from meta and options
+
+
+@dataclass(frozen=True, eq=False)
+class Setup:
+    """Everything an estimate needs besides the pixels."""
+
+    tables: att.SpectralTables
+    model: att.PathModel
+    calibration: tuple[Calibration, Calibration]
+    normal: np.ndarray
+    depth_hint_m: float
+    notes: tuple[str, ...]
+
+
+def _resolve_normal(normal, meta, *, method: str):
+    from .geometry import camera_from_meta
+
+    if isinstance(normal, str):
+        check_choice(normal, NORMALS, name="surface normal")
+        if normal == "up":
+            return np.array([0.0, 0.0, 1.0]), "surfaces assumed horizontal (facing up)"
+        cam_meta = (meta or {}).get("camera") if isinstance(meta, dict) else None
+        if normal == "auto" and not (cam_meta and cam_meta.get("pitch_deg") is not None):
+            return np.array([0.0, -1.0, 0.0]), ("no camera pose in meta: surfaces assumed "
+                                                "vertical, facing a camera that looks along +y")
+        from .geometry import Camera
+        pitch = float(cam_meta.get("pitch_deg", 0.0)) if cam_meta else 0.0
+        azim = float(cam_meta.get("azimuth_deg", 0.0) or 0.0) if cam_meta else 0.0
+        if normal == "camera-axis" and cam_meta is None:
+            camera_from_meta(meta, method=method)   # raises naming the missing key
+        fwd = Camera(depth_m=0.0, width=1, height=1, fov_deg=1.0, pitch_deg=pitch,
+                     azimuth_deg=azim).frame()[0]
+        return -fwd, "surfaces assumed square to the optical axis (fronto-parallel)"
+    n = np.asarray(normal, dtype=float)
+    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
+        raise InputError(f"normal must be 'auto', 'camera-axis', 'up' or a 3-vector, not {normal!r}")
+    return n / np.linalg.norm(n), "surface normal given"
+
+
+def setup(unfiltered, *, meta=None, method: str = "beer-lambert", camera=None,
+          lens_filter=None, water=None, illumination=None, kind=None, encoding=None,
+          bit_depth=None, exposure_scales=None, white_balance_gains=None, normal="auto",
+          depth_hint_m=None, attenuation: str = "beam", reflectance=None) -> Setup:
+    """Build the spectral model and the calibrations from ``meta`` and explicit options
+    (options win; each may be a name or a sim object)."""
+    from sim.camera.filters import Filter, lens_filter as make_filter
+    from sim.camera.sensitivities import Camera as Sensor, camera as make_camera
+
+    from . import meta as M
+
+    notes = []
+    cam = (camera if isinstance(camera, Sensor) else make_camera(camera) if camera is not None
+           else M.camera_from_meta(meta, method=method))
+    flt = (lens_filter if isinstance(lens_filter, Filter) else make_filter(lens_filter)
+           if lens_filter is not None else M.filter_from_meta(meta, method=method))
+    if water is None:
+        water = M.water_from_meta(meta, method=method)
+    elif isinstance(water, str):
+        from sim.water import water_body
+        water = water_body(water)
+    if illumination is None:
+        illumination = M.illumination_from_meta(meta, method=method)
+    tables = att.spectral_tables(camera=cam, lens_filter=flt, water=water,
+                                 illumination=illumination, reflectance=reflectance,
+                                 attenuation=attenuation)
+    n, note = _resolve_normal(normal, meta, method=method)
+    notes.append(note)
+    if depth_hint_m is None:
+        depth_hint_m = M.optional(meta, "camera", "depth_m")
+        if depth_hint_m is None:
+            depth_hint_m = 0.0
+            notes.append("no camera depth in meta: sky light taken to cross as much water as "
+                         "the sun's")
+        else:
+            notes.append("sky light's extra path below the surface computed at the camera's depth")
+    model = _cached_model(tables, n, float(depth_hint_m))
+    arr = np.asarray(unfiltered)
+    cal = M.calibrations(meta, dtype=arr.dtype, kind=kind, encoding=encoding, bit_depth=bit_depth,
+                         exposure_scales=exposure_scales, white_balance_gains=white_balance_gains)
+    if any(c.jpeg for c in cal):
+        notes.append("JPEG input: block artefacts are not in the noise model")
+    notes.append(f"model: {cam.name}, filter {flt.name}, water {water.water_type} "
+                 f"({water.temperature_c:g} C, {water.salinity_psu:g} PSU), attenuation "
+                 f"{attenuation}, grey surfaces")
+    return Setup(tables, model, cal, n, float(depth_hint_m), tuple(notes))
+
+
+_MODEL_CACHE: dict = {}
+
+
+def _cached_model(tables, normal, depth_hint_m):
+    key = (id(tables), tuple(np.round(normal, 12)), round(depth_hint_m, 9))
+    hit = _MODEL_CACHE.get(key)
+    if hit is not None and hit[0] is tables:
+        return hit[1]
+    model = att.path_model(tables, normal=normal, depth_hint_m=depth_hint_m)
+    if len(_MODEL_CACHE) > 32:
+        _MODEL_CACHE.clear()
+    _MODEL_CACHE[key] = (tables, model)
+    return model
+
+
+# ---------------------------------------------------------------------------------------------
+# Per-channel evaluation: the same function for a whole image or for the 65536 code pairs
+
+
+def channel_estimate(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Calibration,
+                     u_values, f_values, *, min_snr: float, slope_path_m: float | None = None):
+    """For one channel's unfiltered and filtered values (same shape): the path P (m, NaN where
+    unusable), its standard error (m), the weight 1/sigma^2 (0 where unusable) and the status
+    code. ``u_values``, ``f_values`` are never modified.
+
+    sigma = sigma_m / |g_k'| with g_k' taken at ``slope_path_m`` (the image's pilot path) when
+    given, else at each pixel's own estimate. A common slope keeps a wild estimate in a weak
+    channel from claiming a small error where its model curve happens to be steep."""
+    lu = cal_u.linear(u_values, k)
+    lf = cal_f.linear(f_values, k)
+    status = combine_status(cal_u.status(u_values, min_snr=min_snr, channel=k),
+                            cal_f.status(f_values, min_snr=min_snr, channel=k))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m = np.log(lu / lf)
+        sigma_m = np.hypot(cal_u.log_sigma(u_values, k), cal_f.log_sigma(f_values, k))
+    ok = status == OK
+    path = model.invert(k, np.where(ok, m, 0.0))
+    outside = ok & ~np.isfinite(path)
+    status = np.where(outside, OUTSIDE_MODEL, status).astype(np.uint8)
+    ok = status == OK
+    at = np.where(ok, path, 0.0) if slope_path_m is None else float(slope_path_m)
+    slope = np.abs(model.slope_at(k, at))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sigma = sigma_m / slope
+        weight = np.where(ok & (sigma > 0) & np.isfinite(sigma), 1.0 / sigma**2, 0.0)
+    # a channel with no sensitivity to path (zero slope) is usable but carries no weight
+    path = np.where(ok, path, np.nan)
+    sigma = np.where(ok, sigma, np.nan)
+    return path, sigma, weight, status
+
+
+def reference_channel(model: att.PathModel, path_m: float) -> int:
+    """The channel whose log ratio changes fastest with path near ``path_m``."""
+    slopes = [abs(float(model.slope_at(k, max(0.0, float(path_m))))) for k in range(3)]
+    return int(np.argmax(slopes))
+
+
+def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000) -> float:
+    """The median path of the most sensitive channel over a subsample of pixels: the point at
+    which the channels' slopes are evaluated for their weights (rounded to 5 cm)."""
+    p_hint = setup_.depth_hint_m / np.cos(setup_.tables.sun_water_angle_rad)
+    ref = reference_channel(setup_.model, p_hint)
+    n = u.shape[0] * u.shape[1]
+    step = max(1, int(np.ceil(n / max_samples)))
+    uu = u.reshape(-1, 3)[::step, ref]
+    ff = f.reshape(-1, 3)[::step, ref]
+    p, *_ = channel_estimate(setup_.model, ref, *setup_.calibration, uu, ff, min_snr=min_snr,
+                             slope_path_m=p_hint)
+    p = p[np.isfinite(p)]
+    p0 = float(np.median(p)) if p.size else p_hint
+    return round(p0 / 0.05) * 0.05
+
+
+@dataclass(frozen=True, eq=False)
+class _Tables8:
+    path: tuple        # per channel, (65536,) float64 (NaN where unusable)
+    z: tuple           # per channel, (65536,) complex128: w P + i w (0 where not fused)
+    status: tuple      # per channel, (65536,) uint8
+
+
+_LUT_CACHE: dict = {}
+
+
+def _tables_uint8(setup_: Setup, *, min_snr: float, fused: tuple, pilot_m: float) -> _Tables8:
+    key = (id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
+    hit = _LUT_CACHE.get(key)
+    if hit is not None and hit[0] is setup_.model:
+        return hit[1]
+    idx = np.arange(65536)
+    fv = (idx >> 8).astype(np.uint8)
+    uv = (idx & 255).astype(np.uint8)
+    paths, zs, sts = [], [], []
+    for k in range(3):
+        p, _, w, st = channel_estimate(setup_.model, k, *setup_.calibration, uv, fv,
+                                       min_snr=min_snr, slope_path_m=pilot_m)
+        z = (np.where(w > 0, w * np.nan_to_num(p), 0.0) + 1j * w) if k in fused \
+            else np.zeros(65536, complex)
+        for a in (p, z, st):
+            a.setflags(write=False)
+        paths.append(p)
+        zs.append(z)
+        sts.append(st)
+    out = _Tables8(tuple(paths), tuple(zs), tuple(sts))
+    if len(_LUT_CACHE) > 32:
+        _LUT_CACHE.clear()
+    _LUT_CACHE[key] = (setup_.model, out)
+    return out
+
+
+def _output_buffers(out, shape) -> dict:
+    bufs = {}
+    for key in MAP_KEYS:
+        arr = None if out is None else out.get(key)
+        if arr is None:
+            arr = np.empty(shape, dtype=np.float64)
+        elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
+              or not arr.flags.c_contiguous or not arr.flags.writeable):
+            raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
+                             f"shape {shape}")
+        bufs[key] = arr
+    v = None if out is None else out.get("valid")
+    if v is None:
+        v = np.empty(shape, dtype=bool)
+    elif not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
+              and v.flags.c_contiguous and v.flags.writeable):
+        raise InputError(f"out['valid'] must be a writeable C-contiguous bool array of shape {shape}")
+    bufs["valid"] = v
+    return bufs
+
+
+def _fuse(zsum, path, sigma, valid):
+    w = zsum.imag
+    np.greater(w, 0.0, out=valid)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(zsum.real, w, out=path)
+        np.sqrt(w, out=sigma)
+        np.divide(1.0, sigma, out=sigma)
+    np.copyto(sigma, np.nan, where=~valid)
+
+
+def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
+    from .thesis import _Blocks
+
+    t8 = _tables_uint8(setup_, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    blocks = _Blocks(u, f)
+    rows, w = blocks.rows, u.shape[1]
+    z = np.empty((rows, w), dtype=np.complex128)
+    zsum = np.empty((rows, w), dtype=np.complex128)
+    st = np.empty((rows, w), dtype=np.uint8)
+    counts = np.zeros((3, 5), dtype=np.int64)
+    chan_out = [bufs[f"path_{c}_m"] for c in CHANNELS]
+    for r0, r1 in blocks.ranges():
+        n = r1 - r0
+        ii = blocks.index(r0, r1)
+        zs = zsum[:n]
+        for k in range(3):
+            ik = ii[..., k]
+            np.take(t8.path[k], ik, mode="clip", out=chan_out[k][r0:r1])
+            np.take(t8.status[k], ik, mode="clip", out=st[:n])
+            for code in (SATURATED, ZERO, BELOW_NOISE_FLOOR, OUTSIDE_MODEL):
+                counts[k, code] += np.count_nonzero(st[:n] == code)
+            if k in fused:
+                if k == fused[0]:
+                    np.take(t8.z[k], ik, mode="clip", out=zs)
+                else:
+                    np.take(t8.z[k], ik, mode="clip", out=z[:n])
+                    np.add(zs, z[:n], out=zs)
+        _fuse(zs, bufs["path_m"][r0:r1], bufs["path_sigma_m"][r0:r1], bufs["valid"][r0:r1])
+    return counts
+
+
+def _run_general(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
+    counts = np.zeros((3, 5), dtype=np.int64)
+    shape = u.shape[:2]
+    zsum = np.zeros(shape, dtype=np.complex128)
+    for k, c in enumerate(CHANNELS):
+        p, _, w, st = channel_estimate(setup_.model, k, *setup_.calibration, u[..., k], f[..., k],
+                                       min_snr=min_snr, slope_path_m=pilot_m)
+        bufs[f"path_{c}_m"][...] = p
+        counts[k] = np.bincount(st.ravel(), minlength=5)[:5]
+        if k in fused:
+            zsum += np.where(w > 0, w * np.nan_to_num(p), 0.0) + 1j * w
+    _fuse(zsum, bufs["path_m"], bufs["path_sigma_m"], bufs["valid"])
+    return counts
+
+
+def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=CHANNELS,
+             segment: bool = False, crop: bool = False, out: dict | None = None,
+             **model_options) -> EstimateResult:
+    """Path-length maps from one pair (see the module docstring).
+
+    Returns an :class:`~estimator.result.EstimateResult` with maps ``path_m`` (the combined
+    estimate, primary), ``path_sigma_m`` (its standard error from the noise model) and
+    ``path_red_m``, ``path_green_m``, ``path_blue_m`` (each channel alone). ``quantity`` is
+    ``"path"`` when both exposures are known, else ``"relative"`` (then ``path_m`` is the most
+    path-sensitive channel's estimate, with an unknown offset). ``sense`` is +1.
+
+    Options: ``min_snr`` (noise floor, default 3), ``channels`` combined (default all three),
+    ``segment`` (mask open water and sand, :func:`segment_blue`), ``crop`` (as the thesis),
+    ``out`` (preallocated maps, for frame loops), and for the model ``camera``,
+    ``lens_filter``, ``water``, ``illumination``, ``kind`` ("processed"/"radiance"),
+    ``encoding``, ``bit_depth``, ``exposure_scales`` (unfiltered, filtered),
+    ``white_balance_gains``, ``normal``, ``depth_hint_m``, ``attenuation``, ``reflectance``,
+    each overriding meta.
+    """
+    u, f = check_pair(unfiltered, filtered, crop=crop)
+    try:
+        min_snr = float(min_snr)
+    except (TypeError, ValueError):
+        raise InputError(f"min_snr must be a number, not {min_snr!r}") from None
+    if not (np.isfinite(min_snr) and min_snr >= 0):
+        raise InputError(f"min_snr = {min_snr!r} must be a finite number >= 0")
+    chans = (channels,) if isinstance(channels, str) else tuple(channels)
+    for c in chans:
+        check_choice(c, CHANNELS, name="channel")
+    if not chans:
+        raise InputError("channels must name at least one of red, green, blue")
+    s = setup(u, meta=meta, **model_options)
+    for cal, img, name in zip(s.calibration, (u, f), ("unfiltered", "filtered")):
+        cal.check_values(img, name=name)
+    notes = list(s.notes)
+    relative = not all(c.exposure_known for c in s.calibration)
+    pilot_m = pilot_path(u, f, s, min_snr=min_snr)
+    if relative:
+        ref = reference_channel(s.model, pilot_m)
+        fused = (ref,)
+        notes.append(f"exposure scales unknown: log ratios have an unknown offset; path_m is the "
+                     f"{CHANNELS[ref]} channel's (the most path-sensitive), relative")
+    else:
+        fused = tuple(sorted(CHANNELS.index(c) for c in set(chans)))
+    bufs = _output_buffers(out, u.shape[:2])
+    if u.dtype == np.uint8:
+        counts = _run_uint8(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
+    else:
+        counts = _run_general(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
+    masked = {f"{c}.{REASONS[code]}": int(counts[k, code]) for k, c in enumerate(CHANNELS)
+              for code in REASONS}
+    valid = bufs["valid"]
+    masked["no_usable_channel"] = int(valid.size - np.count_nonzero(valid))
+    extras = {}
+    if segment:
+        labels = segment_blue(u, f, calibration=s.calibration, min_snr=min_snr)
+        extras["segment"] = labels
+        for code, name in SEGMENT_LABELS.items():
+            if code:
+                hit = labels == code
+                masked[name] = int(np.count_nonzero(hit & valid))   # usable pixels removed
+                valid &= ~hit
+        for key in MAP_KEYS:
+            np.copyto(bufs[key], np.nan, where=labels != 0)
+        notes.append("open water and sand (from the blue channel) masked")
+    maps = {k: bufs[k] for k in MAP_KEYS}
+    info = {"model": s.model.description, "fused_channels": [CHANNELS[k] for k in fused],
+            "pilot_path_m": pilot_m,
+            "min_snr": min_snr, "calibration": [c.describe() for c in s.calibration]}
+    return EstimateResult("beer-lambert", maps, "path_m", 1, valid, masked,
+                          "relative" if relative else "path", tuple(notes), info, extras)
+
+
+# ---------------------------------------------------------------------------------------------
+# Open water and sand from the blue channel
+
+SEGMENT_LABELS = {0: "scene", 1: "open_water", 2: "sand"}
+
+
+def otsu_threshold(values, *, bins: int = 256) -> tuple[float, float]:
+    """Otsu's threshold of ``values`` and its separability eta = between-class / total variance
+    (N. Otsu, 'A threshold selection method from gray-level histograms', IEEE Trans. SMC 9(1),
+    62-66 (1979), DOI 10.1109/TSMC.1979.4310076)."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size < 2 or v.min() == v.max():
+        return (float(v[0]) if v.size else np.nan), 0.0
+    hist, edges = np.histogram(v, bins=bins)
+    p = hist / hist.sum()
+    centres = (edges[:-1] + edges[1:]) / 2
+    w0 = np.cumsum(p)
+    mu = np.cumsum(p * centres)
+    mu_t = mu[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sb = (mu_t * w0 - mu) ** 2 / (w0 * (1 - w0))
+    sb = np.nan_to_num(sb[:-1], nan=0.0, posinf=0.0)
+    i = int(np.argmax(sb))
+    var_t = float(np.sum(p * (centres - mu_t) ** 2))
+    return float(edges[i + 1]), float(sb[i] / var_t) if var_t > 0 else 0.0
+
+
+def segment_blue(unfiltered, filtered, *, calibration, min_snr: float = 3.0,
+                 min_separability: float = 0.75, min_contrast: float = 2.0) -> np.ndarray:
+    """Label pixels 0 (scene), 1 (open water) or 2 (sand / bright bottom), from the blue channel.
+
+    The thesis (chapter V) recommends using the blue channel to find where the red channel's
+    ranging should be ignored: open ocean and sand (whose upward reflectance gave 'false
+    returns'). A heuristic, stated plainly:
+
+    * open water: blue light comes back (usable blue signal in both images) but no red light
+      does (red below the noise floor in the unfiltered image): nothing within red's reach, only
+      water or a far background (a pure-blue object would be taken for water too);
+    * sand: the pixels whose unfiltered blue brightness is the upper class of a two-class Otsu
+      split of log brightness, when the split is clear (separability >= ``min_separability``)
+      and the bright class is at least ``min_contrast`` times brighter: horizontal, sunlit, high-
+      reflectance bottom. A scene without such a class gets no sand labels.
+    """
+    cal_u, cal_f = calibration
+    u = np.asarray(unfiltered)
+    f = np.asarray(filtered)
+    labels = np.zeros(u.shape[:2], dtype=np.uint8)
+    blue_ok = combine_status(cal_u.status(u[..., 2], min_snr=min_snr, channel=2),
+                             cal_f.status(f[..., 2], min_snr=min_snr, channel=2)) == OK
+    red_st = cal_u.status(u[..., 0], min_snr=min_snr, channel=0)
+    no_red = (red_st == BELOW_NOISE_FLOOR) | (red_st == ZERO)
+    labels[blue_ok & no_red] = 1
+    rest = blue_ok & (labels == 0)
+    if np.count_nonzero(rest) >= 2:
+        with np.errstate(divide="ignore"):
+            lb = np.log(cal_u.linear(u[..., 2], 2))
+        t, eta = otsu_threshold(lb[rest])
+        bright = rest & (lb > t)
+        if eta >= min_separability and bright.any() and (rest & ~bright).any():
+            contrast = np.exp(np.median(lb[bright]) - np.median(lb[rest & ~bright]))
+            if contrast >= min_contrast:
+                labels[bright] = 2
+    return labels

@@ -1,7 +1,8 @@
 """colorshift.estimator: distance maps from filtered/unfiltered image pairs.
 
 Pure functions on arrays; inputs are never modified. This package never imports Mitsuba or
-Dr.Jit (matplotlib only when a figure is drawn, OpenEXR and Pillow only in :mod:`estimator.io`).
+Dr.Jit; it imports matplotlib itself only to draw figures and OpenEXR / Pillow only in
+:mod:`estimator.io`.
 
 The uniform entry point::
 

@@ -34,7 +34,7 @@ from sim.errors import InputError, check_choice
 
 from . import beer_lambert as bl
 from .geometry import camera_from_meta, path_from_range, range_from_path
-from .inputs import CHANNELS, OK, OUTSIDE_MODEL, REASONS, check_pair
+from .inputs import CHANNELS, OK, REASONS, check_pair
 from .result import EstimateResult
 
 MODES = ("physics", "anchor")
@@ -97,9 +97,9 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
     cam = camera_from_meta(meta, method="absolute", shape=u.shape)
     rays = cam.rays()
     dz_pix = rays[..., 2]
-    lo, hi = float(dz_pix.min()), float(dz_pix.max())
+    lo, hi = float(dz_pix.min()) - 0.005, float(dz_pix.max()) + 0.005
     n_dz = max(2, int(np.ceil((hi - lo) / 0.005)) + 1)
-    dz_nodes = np.linspace(lo, hi, n_dz) if hi > lo else np.array([lo, lo + 1e-6])
+    dz_nodes = np.linspace(lo, hi, n_dz)
     r_nodes, g_tab = _range_tables(s.tables, s.normal, depth_m=float(cam.depth_m),
                                    dz_nodes=dz_nodes, range_max_m=range_max_m,
                                    range_step_m=range_step_m)
@@ -142,13 +142,11 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
     z_point = float(cam.depth_m) - r * dz_pix
     inside = (r > 0) & (r < range_max_m) & (z_point >= 0) & np.isfinite(g).all(axis=0)
     valid = usable & inside & (info_sum > 0)
-    for k in range(3):
-        status[k] = np.where((status[k] == OK) & usable & ~inside, OUTSIDE_MODEL, status[k])
     with np.errstate(divide="ignore"):
         sigma = np.where(valid, 1.0 / np.sqrt(np.where(info_sum > 0, info_sum, 1.0)), np.nan)
     range_map = np.where(valid, r, np.nan)
     masked = {f"{c}.{REASONS[code]}": int(np.count_nonzero(status[k] == code))
-              for k, c in enumerate(CHANNELS) for code in REASONS}
+              for k, c in enumerate(CHANNELS) for code in REASONS if REASONS[code] != "outside_model"}
     masked["no_usable_channel"] = int(np.count_nonzero(~usable))
     masked["outside_model"] = int(np.count_nonzero(usable & ~inside))
     notes = s.notes + (f"camera at {cam.depth_m:g} m, pitch {cam.pitch_deg:g} deg; range solved "

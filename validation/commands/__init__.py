@@ -1,6 +1,7 @@
 """One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
 
 from .doctor import doctor
+from .estimate import estimate
 from .optics import optics
 
-COMMANDS = [optics, doctor]
+COMMANDS = [optics, doctor, estimate]

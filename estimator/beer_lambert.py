@@ -213,6 +213,57 @@ def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000)
     return round(p0 / 0.05) * 0.05
 
 
+def _relative_setup(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000):
+    """Unknown exposures: one ratio x = s_f / s_u shifts every channel's log ratio by the same
+    ln x (white balance known or none). Estimate it from the channels' consistency: the shift
+    that makes the two most path-sensitive channels agree on the median pixel's path. If they
+    cannot agree (too few usable pixels, no crossing), fall back to putting the median of the
+    most sensitive channel at the depth-only path. Returns (setup, how, shift)."""
+    from dataclasses import replace
+
+    model = setup_.model
+    p_nom = setup_.depth_hint_m / np.cos(setup_.tables.sun_water_angle_rad)
+    cal_u, cal_f = (replace(c, exposure_scale=1.0) for c in setup_.calibration)
+    n = u.shape[0] * u.shape[1]
+    step = max(1, int(np.ceil(n / max_samples)))
+    uu = u.reshape(-1, 3)[::step]
+    ff = f.reshape(-1, 3)[::step]
+    m, ok = [], []
+    for k in range(3):
+        ok_k = combine_status(cal_u.status(uu[:, k], min_snr=min_snr, channel=k),
+                              cal_f.status(ff[:, k], min_snr=min_snr, channel=k)) == OK
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m.append(np.log(cal_u.linear(uu[:, k], k) / cal_f.linear(ff[:, k], k)))
+        ok.append(ok_k)
+    order = np.argsort([-abs(float(model.slope_at(k, max(p_nom, 0.0)))) for k in range(3)])
+    a, b = int(order[0]), int(order[1])
+    both = ok[a] & ok[b]
+    shift, how = None, "nominal"
+    if np.count_nonzero(both) >= 20:
+        deltas = np.arange(-4.0, 4.0001, 0.01)
+        ma, mb = m[a][both], m[b][both]
+        h = np.full(len(deltas), np.nan)
+        for i, d in enumerate(deltas):
+            diff = model.invert(a, ma + d) - model.invert(b, mb + d)
+            fin = np.isfinite(diff)
+            if np.count_nonzero(fin) >= 0.5 * diff.size:
+                h[i] = np.median(diff[fin])
+        # P_a - P_b falls as the shift grows (the less sensitive channel's path grows faster):
+        # only a crossing from + to - is the consistent one
+        cross = np.flatnonzero((h[:-1] > 0) & (h[1:] < 0))
+        if cross.size == 1:
+            i = int(cross[0])
+            shift = float(deltas[i] - h[i] * (deltas[i + 1] - deltas[i]) / (h[i + 1] - h[i]))
+            how = f"{CHANNELS[a]}/{CHANNELS[b]} consistency"
+    if shift is None:
+        ref_ok = ok[a]
+        g_nom = float(np.interp(p_nom, model.path_m, model.log_ratio[a]))
+        shift = g_nom - float(np.median(m[a][ref_ok])) if ref_ok.any() else 0.0
+    # m' = ln(U / 1) - ln(F / x) = m + ln x
+    cal_f = replace(cal_f, exposure_scale=float(np.exp(round(shift, 5))))
+    return replace(setup_, calibration=(cal_u, cal_f)), a, how, shift
+
+
 @dataclass(frozen=True, eq=False)
 class _Tables8:
     path: tuple        # per channel, (65536,) float64 (NaN where unusable)
@@ -362,14 +413,19 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
         cal.check_values(img, name=name)
     notes = list(s.notes)
     relative = not all(c.exposure_known for c in s.calibration)
-    pilot_m = pilot_path(u, f, s, min_snr=min_snr)
+    fused = tuple(sorted(CHANNELS.index(c) for c in set(chans)))
     if relative:
-        ref = reference_channel(s.model, pilot_m)
-        fused = (ref,)
-        notes.append(f"exposure scales unknown: log ratios have an unknown offset; path_m is the "
-                     f"{CHANNELS[ref]} channel's (the most path-sensitive), relative")
-    else:
-        fused = tuple(sorted(CHANNELS.index(c) for c in set(chans)))
+        s, ref, how, shift = _relative_setup(u, f, s, min_snr=min_snr)
+        if how == "nominal":
+            fused = (ref,)
+            notes.append(f"exposure scales unknown: the log ratios' common offset ({shift:+.4f}) "
+                         "is set so that the median pixel's path is the depth-only path; path_m "
+                         f"is the {CHANNELS[ref]} channel's alone: relative, up to a constant")
+        else:
+            notes.append(f"exposure scales unknown: the log ratios' common offset ({shift:+.4f}) "
+                         f"was estimated from {how} (grey surfaces assumed); still reported "
+                         "as relative")
+    pilot_m = pilot_path(u, f, s, min_snr=min_snr)
     bufs = _output_buffers(out, u.shape[:2])
     if u.dtype == np.uint8:
         counts = _run_uint8(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
@@ -381,7 +437,7 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
     masked["no_usable_channel"] = int(valid.size - np.count_nonzero(valid))
     extras = {}
     if segment:
-        labels = segment_blue(u, f, calibration=s.calibration, min_snr=min_snr)
+        labels = segment_blue(u, f, calibration=s.calibration, model=s.model, min_snr=min_snr)
         extras["segment"] = labels
         for code, name in SEGMENT_LABELS.items():
             if code:
@@ -393,6 +449,7 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
         notes.append("open water and sand (from the blue channel) masked")
     maps = {k: bufs[k] for k in MAP_KEYS}
     info = {"model": s.model.description, "fused_channels": [CHANNELS[k] for k in fused],
+            "exposure_offset": None if not relative else {"method": how, "log_shift": shift},
             "pilot_path_m": pilot_m,
             "min_snr": min_snr, "calibration": [c.describe() for c in s.calibration]}
     return EstimateResult("beer-lambert", maps, "path_m", 1, valid, masked,
@@ -427,7 +484,8 @@ def otsu_threshold(values, *, bins: int = 256) -> tuple[float, float]:
     return float(edges[i + 1]), float(sb[i] / var_t) if var_t > 0 else 0.0
 
 
-def segment_blue(unfiltered, filtered, *, calibration, min_snr: float = 3.0,
+def segment_blue(unfiltered, filtered, *, calibration, model: att.PathModel | None = None,
+                 min_snr: float = 3.0, far_path_m: float = 25.0,
                  min_separability: float = 0.75, min_contrast: float = 2.0) -> np.ndarray:
     """Label pixels 0 (scene), 1 (open water) or 2 (sand / bright bottom), from the blue channel.
 
@@ -435,13 +493,14 @@ def segment_blue(unfiltered, filtered, *, calibration, min_snr: float = 3.0,
     ranging should be ignored: open ocean and sand (whose upward reflectance gave 'false
     returns'). A heuristic, stated plainly:
 
-    * open water: blue light comes back (usable blue signal in both images) but no red light
-      does (red below the noise floor in the unfiltered image): nothing within red's reach, only
-      water or a far background (a pure-blue object would be taken for water too);
+    * open water: usable blue signal, and either no red signal at all, or a blue-to-red ratio
+      of the unfiltered image bluer than a grey surface at ``far_path_m`` of path would give
+      (from the spectral ``model``; blue light travels far, red does not): water, or a
+      background beyond any range of interest. A blue object is taken for water too.
     * sand: the pixels whose unfiltered blue brightness is the upper class of a two-class Otsu
       split of log brightness, when the split is clear (separability >= ``min_separability``)
-      and the bright class is at least ``min_contrast`` times brighter: horizontal, sunlit, high-
-      reflectance bottom. A scene without such a class gets no sand labels.
+      and the bright class is at least ``min_contrast`` times brighter: horizontal, sunlit,
+      high-reflectance bottom. A scene without such a class gets no sand labels.
     """
     cal_u, cal_f = calibration
     u = np.asarray(unfiltered)
@@ -450,8 +509,14 @@ def segment_blue(unfiltered, filtered, *, calibration, min_snr: float = 3.0,
     blue_ok = combine_status(cal_u.status(u[..., 2], min_snr=min_snr, channel=2),
                              cal_f.status(f[..., 2], min_snr=min_snr, channel=2)) == OK
     red_st = cal_u.status(u[..., 0], min_snr=min_snr, channel=0)
-    no_red = (red_st == BELOW_NOISE_FLOOR) | (red_st == ZERO)
-    labels[blue_ok & no_red] = 1
+    water = blue_ok & ((red_st == BELOW_NOISE_FLOOR) | (red_st == ZERO))
+    if model is not None:
+        colour_far = float(np.interp(far_path_m, model.path_m,
+                                     np.log(model.unfiltered[2] / model.unfiltered[0])))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            colour = np.log(cal_u.linear(u[..., 2], 2) / cal_u.linear(u[..., 0], 0))
+        water |= blue_ok & (red_st == OK) & (colour >= colour_far)
+    labels[water] = 1
     rest = blue_ok & (labels == 0)
     if np.count_nonzero(rest) >= 2:
         with np.errstate(divide="ignore"):

@@ -38,6 +38,7 @@ from .inputs import CHANNELS, OK, REASONS, check_pair
 from .result import EstimateResult
 
 MODES = ("physics", "anchor")
+DZ_STEP = 0.01          # ray elevation (sine) grid of the range tables
 
 
 # ---------------------------------------------------------------------------------------------
@@ -97,11 +98,15 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
     cam = camera_from_meta(meta, method="absolute", shape=u.shape)
     rays = cam.rays()
     dz_pix = rays[..., 2]
-    lo, hi = float(dz_pix.min()) - 0.005, float(dz_pix.max()) + 0.005
-    n_dz = max(2, int(np.ceil((hi - lo) / 0.005)) + 1)
-    dz_nodes = np.linspace(lo, hi, n_dz)
+    # pilot: the beer-lambert path, as range; it also bounds the range grid
+    pilot = bl.estimate(u, f, meta=meta, min_snr=min_snr, normal=normal, **model_options)
+    r_pilot = range_from_path(cam, pilot.maps["path_m"], s.tables.sun_water_angle_rad, rays)
+    fin = r_pilot[np.isfinite(r_pilot) & (r_pilot > 0)]
+    grid_max = min(range_max_m, (1.5 * float(fin.max()) + 2.0) if fin.size else range_max_m)
+    lo, hi = float(dz_pix.min()) - DZ_STEP, float(dz_pix.max()) + DZ_STEP
+    dz_nodes = np.linspace(lo, hi, max(2, int(np.ceil((hi - lo) / DZ_STEP)) + 1))
     r_nodes, g_tab = _range_tables(s.tables, s.normal, depth_m=float(cam.depth_m),
-                                   dz_nodes=dz_nodes, range_max_m=range_max_m,
+                                   dz_nodes=dz_nodes, range_max_m=grid_max,
                                    range_step_m=range_step_m)
     # per-channel log ratios, their noise, and status
     shape = u.shape[:2]
@@ -119,11 +124,9 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
             sig = np.hypot(cal_u.log_sigma(uk, k), cal_f.log_sigma(fk, k))
             wgt[k] = np.where(status[k] == OK, 1.0 / sig**2, 0.0)
     m = np.where(status == OK, m, 0.0)
-    # pilot: the beer-lambert path, as range
-    pilot = bl.estimate(u, f, meta=meta, min_snr=min_snr, normal=normal, **model_options)
-    r = range_from_path(cam, pilot.maps["path_m"], s.tables.sun_water_angle_rad, rays)
+    r = r_pilot
     usable = (wgt > 0).any(axis=0) & np.isfinite(r)
-    r = np.clip(np.where(usable, r, 1.0), 0.0, range_max_m)
+    r = np.clip(np.where(usable, r, 1.0), 0.0, grid_max)
     info_sum = np.zeros(shape)
     for _ in range(int(iterations)):
         g, dg = _interp2(g_tab, dz_nodes, r_nodes, dz_pix, r)
@@ -134,13 +137,13 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
         with np.errstate(divide="ignore", invalid="ignore"):
             step = np.where(info_sum > 0, grad / info_sum, 0.0)
         step = np.clip(step, -2.0, 2.0)
-        r = np.clip(r + step, 0.0, range_max_m)
+        r = np.clip(r + step, 0.0, grid_max)
     g, dg = _interp2(g_tab, dz_nodes, r_nodes, dz_pix, r)
     dg = np.nan_to_num(dg)
     info_sum = np.sum(wgt * dg**2, axis=0)
     # converged inside the model? (not pinned at a bound, and the residual is noise-sized)
     z_point = float(cam.depth_m) - r * dz_pix
-    inside = (r > 0) & (r < range_max_m) & (z_point >= 0) & np.isfinite(g).all(axis=0)
+    inside = (r > 0) & (r < grid_max) & (z_point >= 0) & np.isfinite(g).all(axis=0)
     valid = usable & inside & (info_sum > 0)
     with np.errstate(divide="ignore"):
         sigma = np.where(valid, 1.0 / np.sqrt(np.where(info_sum > 0, info_sum, 1.0)), np.nan)

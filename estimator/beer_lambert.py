@@ -92,12 +92,39 @@ def _resolve_normal(normal, meta, *, method: str):
     return n / np.linalg.norm(n), "surface normal given"
 
 
-def setup(unfiltered, *, meta=None, method: str = "beer-lambert", camera=None,
-          lens_filter=None, water=None, illumination=None, kind=None, encoding=None,
-          bit_depth=None, exposure_scales=None, white_balance_gains=None, normal="auto",
-          depth_hint_m=None, attenuation: str = "beam", reflectance=None) -> Setup:
+_SETUP_CACHE: dict = {}
+_META_KEYS = ("camera", "filters", "water", "sun", "sky", "isp", "images")
+
+
+def setup(unfiltered, **kwargs) -> Setup:
     """Build the spectral model and the calibrations from ``meta`` and explicit options
-    (options win; each may be a name or a sim object)."""
+    (options win; each may be a name or a sim object). Cached on the meta entries it reads and
+    the options, when they are plain values (names, numbers), so a video loop pays it once."""
+    import json
+
+    dtype = np.asarray(unfiltered).dtype
+    meta = kwargs.get("meta")
+    try:
+        plain = {k: v for k, v in kwargs.items() if k != "meta"}
+        key = json.dumps({"dtype": dtype.str, "options": plain,
+                          "meta": {k: meta.get(k) for k in _META_KEYS} if isinstance(meta, dict)
+                          else None}, sort_keys=True, allow_nan=True)
+    except (TypeError, ValueError):
+        key = None                      # objects or arrays among the options: no caching
+    if key is not None and key in _SETUP_CACHE:
+        return _SETUP_CACHE[key]
+    out = _setup(dtype, **kwargs)
+    if key is not None:
+        if len(_SETUP_CACHE) > 32:
+            _SETUP_CACHE.clear()
+        _SETUP_CACHE[key] = out
+    return out
+
+
+def _setup(dtype, *, meta=None, method: str = "beer-lambert", camera=None,
+           lens_filter=None, water=None, illumination=None, kind=None, encoding=None,
+           bit_depth=None, exposure_scales=None, white_balance_gains=None, normal="auto",
+           depth_hint_m=None, attenuation: str = "beam", reflectance=None) -> Setup:
     from sim.camera.filters import Filter, lens_filter as make_filter
     from sim.camera.sensitivities import Camera as Sensor, camera as make_camera
 
@@ -129,8 +156,7 @@ def setup(unfiltered, *, meta=None, method: str = "beer-lambert", camera=None,
         else:
             notes.append("sky light's extra path below the surface computed at the camera's depth")
     model = _cached_model(tables, n, float(depth_hint_m))
-    arr = np.asarray(unfiltered)
-    cal = M.calibrations(meta, dtype=arr.dtype, kind=kind, encoding=encoding, bit_depth=bit_depth,
+    cal = M.calibrations(meta, dtype=dtype, kind=kind, encoding=encoding, bit_depth=bit_depth,
                          exposure_scales=exposure_scales, white_balance_gains=white_balance_gains)
     if any(c.jpeg for c in cal):
         notes.append("JPEG input: block artefacts are not in the noise model")
@@ -159,15 +185,11 @@ def _cached_model(tables, normal, depth_hint_m):
 # Per-channel evaluation: the same function for a whole image or for the 65536 code pairs
 
 
-def channel_estimate(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Calibration,
-                     u_values, f_values, *, min_snr: float, slope_path_m: float | None = None):
-    """For one channel's unfiltered and filtered values (same shape): the path P (m, NaN where
-    unusable), its standard error (m), the weight 1/sigma^2 (0 where unusable) and the status
-    code. ``u_values``, ``f_values`` are never modified.
-
-    sigma = sigma_m / |g_k'| with g_k' taken at ``slope_path_m`` (the image's pilot path) when
-    given, else at each pixel's own estimate. A common slope keeps a wild estimate in a weak
-    channel from claiming a small error where its model curve happens to be steep."""
+def channel_log_ratio(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Calibration,
+                      u_values, f_values, *, min_snr: float):
+    """For one channel's values: the measured log ratio m = ln(U/F) of the linear signals, its
+    standard deviation from the noise model, the path on the model's branch (NaN where
+    unusable) and the status code (``outside_model`` where m is off the branch)."""
     lu = cal_u.linear(u_values, k)
     lf = cal_f.linear(f_values, k)
     status = combine_status(cal_u.status(u_values, min_snr=min_snr, channel=k),
@@ -177,8 +199,22 @@ def channel_estimate(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Ca
         sigma_m = np.hypot(cal_u.log_sigma(u_values, k), cal_f.log_sigma(f_values, k))
     ok = status == OK
     path = model.invert(k, np.where(ok, m, 0.0))
-    outside = ok & ~np.isfinite(path)
-    status = np.where(outside, OUTSIDE_MODEL, status).astype(np.uint8)
+    status = np.where(ok & ~np.isfinite(path), OUTSIDE_MODEL, status).astype(np.uint8)
+    ok = status == OK
+    return np.where(ok, m, np.nan), np.where(ok, sigma_m, np.nan), np.where(ok, path, np.nan), status
+
+
+def channel_estimate(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Calibration,
+                     u_values, f_values, *, min_snr: float, slope_path_m: float | None = None):
+    """For one channel's unfiltered and filtered values (same shape): the path P (m, NaN where
+    unusable), its standard error (m), the weight 1/sigma^2 (0 where unusable) and the status
+    code. ``u_values``, ``f_values`` are never modified.
+
+    sigma = sigma_m / |g_k'| with g_k' taken at ``slope_path_m`` (the image's pilot path) when
+    given, else at each pixel's own estimate. A common slope keeps a wild estimate in a weak
+    channel from claiming a small error where its model curve happens to be steep."""
+    _, sigma_m, path, status = channel_log_ratio(model, k, cal_u, cal_f, u_values, f_values,
+                                                 min_snr=min_snr)
     ok = status == OK
     at = np.where(ok, path, 0.0) if slope_path_m is None else float(slope_path_m)
     slope = np.abs(model.slope_at(k, at))
@@ -186,9 +222,7 @@ def channel_estimate(model: att.PathModel, k: int, cal_u: Calibration, cal_f: Ca
         sigma = sigma_m / slope
         weight = np.where(ok & (sigma > 0) & np.isfinite(sigma), 1.0 / sigma**2, 0.0)
     # a channel with no sensitivity to path (zero slope) is usable but carries no weight
-    path = np.where(ok, path, np.nan)
-    sigma = np.where(ok, sigma, np.nan)
-    return path, sigma, weight, status
+    return path, np.where(ok, sigma, np.nan), weight, status
 
 
 def reference_channel(model: att.PathModel, path_m: float) -> int:
@@ -206,8 +240,12 @@ def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000)
     step = max(1, int(np.ceil(n / max_samples)))
     uu = u.reshape(-1, 3)[::step, ref]
     ff = f.reshape(-1, 3)[::step, ref]
-    p, *_ = channel_estimate(setup_.model, ref, *setup_.calibration, uu, ff, min_snr=min_snr,
-                             slope_path_m=p_hint)
+    if u.dtype == np.uint8:
+        t8 = _tables_uint8(setup_, min_snr=min_snr)
+        p = t8.path[ref][(ff.astype(np.intp) << 8) | uu]
+    else:
+        p, *_ = channel_estimate(setup_.model, ref, *setup_.calibration, uu, ff,
+                                 min_snr=min_snr, slope_path_m=p_hint)
     p = p[np.isfinite(p)]
     p0 = float(np.median(p)) if p.size else p_hint
     return round(p0 / 0.05) * 0.05
@@ -267,37 +305,68 @@ def _relative_setup(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 2
 @dataclass(frozen=True, eq=False)
 class _Tables8:
     path: tuple        # per channel, (65536,) float64 (NaN where unusable)
-    z: tuple           # per channel, (65536,) complex128: w P + i w (0 where not fused)
     status: tuple      # per channel, (65536,) uint8
+    sigma_m: tuple     # per channel, (65536,) float64: sigma of the log ratio
 
 
 _LUT_CACHE: dict = {}
 
 
-def _tables_uint8(setup_: Setup, *, min_snr: float, fused: tuple, pilot_m: float) -> _Tables8:
-    key = (id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
+def _cache_get(key, owner):
     hit = _LUT_CACHE.get(key)
-    if hit is not None and hit[0] is setup_.model:
-        return hit[1]
+    return hit[1] if hit is not None and hit[0] is owner else None
+
+
+def _cache_put(key, owner, value):
+    if len(_LUT_CACHE) > 64:
+        _LUT_CACHE.clear()
+    _LUT_CACHE[key] = (owner, value)
+    return value
+
+
+def _tables_uint8(setup_: Setup, *, min_snr: float) -> _Tables8:
+    """Per channel, everything that depends on the two 8-bit codes only, at index f*256 + u."""
+    key = ("t8", id(setup_.model), setup_.calibration, float(min_snr))
+    hit = _cache_get(key, setup_.model)
+    if hit is not None:
+        return hit
     idx = np.arange(65536)
     fv = (idx >> 8).astype(np.uint8)
     uv = (idx & 255).astype(np.uint8)
-    paths, zs, sts = [], [], []
+    paths, sts, sms = [], [], []
     for k in range(3):
-        p, _, w, st = channel_estimate(setup_.model, k, *setup_.calibration, uv, fv,
-                                       min_snr=min_snr, slope_path_m=pilot_m)
-        z = (np.where(w > 0, w * np.nan_to_num(p), 0.0) + 1j * w) if k in fused \
-            else np.zeros(65536, complex)
-        for a in (p, z, st):
+        _, sm, p, st = channel_log_ratio(setup_.model, k, *setup_.calibration, uv, fv,
+                                         min_snr=min_snr)
+        sm = np.where(st == OK, sm, np.inf)                    # sigma of the log ratio
+        for a in (p, st, sm):
             a.setflags(write=False)
         paths.append(p)
-        zs.append(z)
         sts.append(st)
-    out = _Tables8(tuple(paths), tuple(zs), tuple(sts))
-    if len(_LUT_CACHE) > 32:
-        _LUT_CACHE.clear()
-    _LUT_CACHE[key] = (setup_.model, out)
-    return out
+        sms.append(sm)
+    return _cache_put(key, setup_.model, _Tables8(tuple(paths), tuple(sts), tuple(sms)))
+
+
+def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
+                   pilot_m: float) -> tuple:
+    """Per channel, z = w P + i w with w = g'(pilot)^2 / sigma_m^2 (0 where unusable or not
+    fused), complex128 at index f*256 + u."""
+    key = ("z", id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
+    hit = _cache_get(key, setup_.model)
+    if hit is not None:
+        return hit
+    zs = []
+    for k in range(3):
+        if k not in fused:
+            zs.append(None)
+            continue
+        slope = abs(float(setup_.model.slope_at(k, pilot_m)))
+        with np.errstate(divide="ignore"):
+            w = np.where(np.isfinite(t8.sigma_m[k]), (slope / t8.sigma_m[k]) ** 2, 0.0)
+        w = np.where(np.isfinite(w), w, 0.0)
+        z = np.where(w > 0, w * np.nan_to_num(t8.path[k]), 0.0) + 1j * w
+        z.setflags(write=False)
+        zs.append(z)
+    return _cache_put(key, setup_.model, tuple(zs))
 
 
 def _output_buffers(out, shape) -> dict:
@@ -324,41 +393,49 @@ def _output_buffers(out, shape) -> dict:
 def _fuse(zsum, path, sigma, valid):
     w = zsum.imag
     np.greater(w, 0.0, out=valid)
+    sigma.fill(np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         np.divide(zsum.real, w, out=path)
-        np.sqrt(w, out=sigma)
-        np.divide(1.0, sigma, out=sigma)
-    np.copyto(sigma, np.nan, where=~valid)
+        np.sqrt(w, out=sigma, where=valid)
+        np.divide(1.0, sigma, out=sigma, where=valid)
 
 
 def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     from .thesis import _Blocks
 
-    t8 = _tables_uint8(setup_, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    t8 = _tables_uint8(setup_, min_snr=min_snr)
+    zt = _weights_uint8(setup_, t8, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
     blocks = _Blocks(u, f)
     rows, w = blocks.rows, u.shape[1]
     z = np.empty((rows, w), dtype=np.complex128)
     zsum = np.empty((rows, w), dtype=np.complex128)
-    st = np.empty((rows, w), dtype=np.uint8)
-    counts = np.zeros((3, 5), dtype=np.int64)
+    nan = np.empty((rows, w), dtype=bool)
+    masked_codes = [[] for _ in range(3)]
     chan_out = [bufs[f"path_{c}_m"] for c in CHANNELS]
+    first = fused[0]
     for r0, r1 in blocks.ranges():
         n = r1 - r0
         ii = blocks.index(r0, r1)
         zs = zsum[:n]
         for k in range(3):
             ik = ii[..., k]
-            np.take(t8.path[k], ik, mode="clip", out=chan_out[k][r0:r1])
-            np.take(t8.status[k], ik, mode="clip", out=st[:n])
-            for code in (SATURATED, ZERO, BELOW_NOISE_FLOOR, OUTSIDE_MODEL):
-                counts[k, code] += np.count_nonzero(st[:n] == code)
-            if k in fused:
-                if k == fused[0]:
-                    np.take(t8.z[k], ik, mode="clip", out=zs)
+            pk = chan_out[k][r0:r1]
+            np.take(t8.path[k], ik, mode="clip", out=pk)
+            # the reasons are looked up only where the channel is masked (usually few pixels)
+            np.isnan(pk, out=nan[:n])
+            if nan[:n].any():
+                masked_codes[k].append(t8.status[k][ik[nan[:n]]])
+            if zt[k] is not None:
+                if k == first:
+                    np.take(zt[k], ik, mode="clip", out=zs)
                 else:
-                    np.take(t8.z[k], ik, mode="clip", out=z[:n])
+                    np.take(zt[k], ik, mode="clip", out=z[:n])
                     np.add(zs, z[:n], out=zs)
         _fuse(zs, bufs["path_m"][r0:r1], bufs["path_sigma_m"][r0:r1], bufs["valid"][r0:r1])
+    counts = np.zeros((3, 5), dtype=np.int64)
+    for k in range(3):
+        if masked_codes[k]:
+            counts[k] = np.bincount(np.concatenate(masked_codes[k]), minlength=5)[:5]
     return counts
 
 

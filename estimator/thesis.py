@@ -167,12 +167,15 @@ class ThesisMaps(Mapping):
         return len(self._KEYS)
 
 
-def _difference(u: np.ndarray, f: np.ndarray) -> np.ndarray:
-    if u.dtype == np.uint8:
-        return np.subtract(f, u, dtype=np.int16)
-    if u.dtype == np.uint16:
-        return np.subtract(f, u, dtype=np.int32)
-    return np.subtract(f, u, dtype=np.float64)
+def _difference(u: np.ndarray, f: np.ndarray, out=None) -> np.ndarray:
+    dtype = {np.dtype(np.uint8): np.int16, np.dtype(np.uint16): np.int32}.get(u.dtype, np.float64)
+    if out is None:
+        return np.subtract(f, u, dtype=dtype)
+    if not (isinstance(out, np.ndarray) and out.shape == u.shape and out.dtype == dtype
+            and out.flags.writeable):
+        raise InputError(f"out['difference'] must be a writeable {np.dtype(dtype)} array of "
+                         f"shape {u.shape}")
+    return np.subtract(f, u, out=out, dtype=dtype)
 
 
 def _divisors(phi: dict, sign: str) -> dict:
@@ -204,7 +207,8 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     ``"appendix"`` (default, log(F/U)/(-phi)) or ``"equation"`` (eq. 3.2). ``crop``: cut the
     filtered image to the unfiltered one's size, as the appendix did silently. ``out``: optional
     preallocated H x W float64 C-contiguous arrays for ``red``, ``green``, ``blue``, ``rgb``
-    (for frame loops); they are overwritten and returned.
+    and an H x W x 3 array for ``difference`` (for frame loops); they are overwritten and
+    returned.
     """
     check_choice(sign, SIGNS, name="thesis sign")
     u, f = check_pair(unfiltered, filtered, crop=crop)
@@ -216,7 +220,8 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
         limits, counted = _maps_uint8(u, f, div, bufs)
     else:
         limits, counted = _maps_float(u, f, div, bufs)
-    return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], _difference(u, f),
+    diff = _difference(u, f, None if out is None else out.get("difference"))
+    return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], diff,
                       phi, sign, counted, limits, None if counted is not None else (u, f))
 
 

@@ -349,7 +349,8 @@ def _tables_uint8(setup_: Setup, *, min_snr: float) -> _Tables8:
 def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
                    pilot_m: float) -> tuple:
     """Per channel, z = w P + i w with w = g'(pilot)^2 / sigma_m^2 (0 where unusable or not
-    fused), complex128 at index f*256 + u."""
+    fused), at index f*256 + u. complex64: half the bytes to gather and add; the combined path
+    keeps 7 significant digits (a micrometre at 10 m), far below its noise."""
     key = ("z", id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
     hit = _cache_get(key, setup_.model)
     if hit is not None:
@@ -360,10 +361,13 @@ def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
             zs.append(None)
             continue
         slope = abs(float(setup_.model.slope_at(k, pilot_m)))
-        with np.errstate(divide="ignore"):
-            w = np.where(np.isfinite(t8.sigma_m[k]), (slope / t8.sigma_m[k]) ** 2, 0.0)
-        w = np.where(np.isfinite(w), w, 0.0)
-        z = np.where(w > 0, w * np.nan_to_num(t8.path[k]), 0.0) + 1j * w
+        usable = np.isfinite(t8.path[k])
+        with np.errstate(divide="ignore", over="ignore"):
+            w = np.clip((slope / t8.sigma_m[k]) ** 2, _W_MIN, _W_MAX)
+        # unusable: weight -_W_UNUSABLE, so that a sum over channels is negative exactly when
+        # none is usable (then sqrt(1/w) is NaN, see _fuse), and no value
+        w = np.where(usable, w, -_W_UNUSABLE)
+        z = (np.where(usable, w * np.nan_to_num(t8.path[k]), 0.0) + 1j * w).astype(np.complex64)
         z.setflags(write=False)
         zs.append(z)
     return _cache_put(key, setup_.model, tuple(zs))
@@ -390,14 +394,19 @@ def _output_buffers(out, shape) -> dict:
     return bufs
 
 
+_W_MIN, _W_MAX, _W_UNUSABLE = 1e-25, 1e25, 1e-30
+
+
 def _fuse(zsum, path, sigma, valid):
+    """path = sum(w P) / sum(w), sigma = sum(w)^-1/2, NaN where no channel was usable (the sum
+    of weights is then negative: see _weights_uint8). No masked assignments: four passes."""
     w = zsum.imag
     np.greater(w, 0.0, out=valid)
-    sigma.fill(np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(zsum.real, w, out=path)
-        np.sqrt(w, out=sigma, where=valid)
-        np.divide(1.0, sigma, out=sigma, where=valid)
+        np.divide(1.0, w, out=sigma)
+        np.sqrt(sigma, out=sigma)                      # NaN where sum(w) < 0
+        np.multiply(zsum.real, sigma, out=path)
+        np.multiply(path, sigma, out=path)
 
 
 def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
@@ -407,8 +416,8 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     zt = _weights_uint8(setup_, t8, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
     blocks = _Blocks(u, f)
     rows, w = blocks.rows, u.shape[1]
-    z = np.empty((rows, w), dtype=np.complex128)
-    zsum = np.empty((rows, w), dtype=np.complex128)
+    z = np.empty((rows, w), dtype=np.complex64)
+    zsum = np.empty((rows, w), dtype=np.complex64)
     nan = np.empty((rows, w), dtype=bool)
     masked_codes = [[] for _ in range(3)]
     chan_out = [bufs[f"path_{c}_m"] for c in CHANNELS]
@@ -421,9 +430,10 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
             ik = ii[..., k]
             pk = chan_out[k][r0:r1]
             np.take(t8.path[k], ik, mode="clip", out=pk)
-            # the reasons are looked up only where the channel is masked (usually few pixels)
-            np.isnan(pk, out=nan[:n])
-            if nan[:n].any():
+            # the reasons are looked up only where the channel is masked (usually few pixels);
+            # a NaN anywhere makes the block's sum NaN, which is cheaper to test than isnan
+            if np.isnan(np.add.reduce(pk, axis=None)):
+                np.isnan(pk, out=nan[:n])
                 masked_codes[k].append(t8.status[k][ik[nan[:n]]])
             if zt[k] is not None:
                 if k == first:
@@ -449,7 +459,9 @@ def _run_general(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
         bufs[f"path_{c}_m"][...] = p
         counts[k] = np.bincount(st.ravel(), minlength=5)[:5]
         if k in fused:
-            zsum += np.where(w > 0, w * np.nan_to_num(p), 0.0) + 1j * w
+            usable = np.isfinite(p)
+            w = np.where(usable, np.clip(w, _W_MIN, _W_MAX), -_W_UNUSABLE)
+            zsum += np.where(usable, w * np.nan_to_num(p), 0.0) + 1j * w
     _fuse(zsum, bufs["path_m"], bufs["path_sigma_m"], bufs["valid"])
     return counts
 

@@ -147,7 +147,9 @@ def test_lookup_tables_match_the_direct_computation():
     b = estimator.estimate("beer-lambert", p.unfiltered / 255.0, p.filtered / 255.0, meta=p.meta,
                            kind="processed", bit_depth=8)
     for k in a.maps:
-        np.testing.assert_allclose(a.maps[k], b.maps[k], rtol=1e-9, atol=1e-12, err_msg=k)
+        # the 8-bit path combines the channels in single precision (complex64 weights)
+        rtol = 1e-5 if k in ("path_m", "path_sigma_m") else 1e-9
+        np.testing.assert_allclose(a.maps[k], b.maps[k], rtol=rtol, atol=1e-12, err_msg=k)
     assert a.masked == b.masked
     assert np.array_equal(a.valid, b.valid)
 

@@ -310,6 +310,9 @@ class _Tables8:
 
 
 _LUT_CACHE: dict = {}
+# Quiet NaNs carrying a reason code in their payload: the 8-bit path tables store these for
+# unusable code pairs, so that counting the reasons is a comparison of the looked-up words.
+_NAN_BITS = {code: np.uint64(0x7FF8000000000000 + code) for code in REASONS}
 
 
 def _cache_get(key, owner):
@@ -338,6 +341,9 @@ def _tables_uint8(setup_: Setup, *, min_snr: float) -> _Tables8:
         _, sm, p, st = channel_log_ratio(setup_.model, k, *setup_.calibration, uv, fv,
                                          min_snr=min_snr)
         sm = np.where(st == OK, sm, np.inf)                    # sigma of the log ratio
+        bits = p.view(np.uint64)
+        for code in REASONS:            # NaN whose payload is the reason (see _run_uint8)
+            bits[st == code] = _NAN_BITS[code]
         for a in (p, st, sm):
             a.setflags(write=False)
         paths.append(p)
@@ -418,8 +424,7 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     rows, w = blocks.rows, u.shape[1]
     z = np.empty((rows, w), dtype=np.complex64)
     zsum = np.empty((rows, w), dtype=np.complex64)
-    nan = np.empty((rows, w), dtype=bool)
-    masked_codes = [[] for _ in range(3)]
+    counts = np.zeros((3, 5), dtype=np.int64)
     chan_out = [bufs[f"path_{c}_m"] for c in CHANNELS]
     first = fused[0]
     for r0, r1 in blocks.ranges():
@@ -430,11 +435,12 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
             ik = ii[..., k]
             pk = chan_out[k][r0:r1]
             np.take(t8.path[k], ik, mode="clip", out=pk)
-            # the reasons are looked up only where the channel is masked (usually few pixels);
-            # a NaN anywhere makes the block's sum NaN, which is cheaper to test than isnan
+            # a NaN anywhere makes the block's sum NaN (cheaper to test than isnan); then the
+            # reasons are counted from the NaNs' payloads
             if np.isnan(np.add.reduce(pk, axis=None)):
-                np.isnan(pk, out=nan[:n])
-                masked_codes[k].append(t8.status[k][ik[nan[:n]]])
+                bits = pk.view(np.uint64)
+                for code, pattern in _NAN_BITS.items():
+                    counts[k, code] += np.count_nonzero(bits == pattern)
             if zt[k] is not None:
                 if k == first:
                     np.take(zt[k], ik, mode="clip", out=zs)
@@ -442,10 +448,6 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
                     np.take(zt[k], ik, mode="clip", out=z[:n])
                     np.add(zs, z[:n], out=zs)
         _fuse(zs, bufs["path_m"][r0:r1], bufs["path_sigma_m"][r0:r1], bufs["valid"][r0:r1])
-    counts = np.zeros((3, 5), dtype=np.int64)
-    for k in range(3):
-        if masked_codes[k]:
-            counts[k] = np.bincount(np.concatenate(masked_codes[k]), minlength=5)[:5]
     return counts
 
 

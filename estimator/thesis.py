@@ -293,11 +293,20 @@ def _scaled_table(div: float) -> np.ndarray:
     return t
 
 
+# Quiet NaNs whose payload says which infinity they stand for (the provisional tables).
+_NAN_PLUS_INF = np.uint64(0x7FF8000000000001)
+_NAN_MINUS_INF = np.uint64(0x7FF8000000000002)
+
+
 @lru_cache(maxsize=16)
 def _provisional_table(div: float) -> np.ndarray:
-    """The scaled table with the infinities turned into NaN (so min/max skip them)."""
+    """The scaled table with +inf and -inf turned into NaNs (so that min/max skip them) that
+    remember which infinity they were, in their payload."""
     t = _scaled_table(div).copy()
-    t[np.isinf(t)] = np.nan
+    bits = t.view(np.uint64)
+    pos, neg = t == np.inf, t == -np.inf
+    bits[pos] = _NAN_PLUS_INF
+    bits[neg] = _NAN_MINUS_INF
     t.setflags(write=False)
     return t
 
@@ -392,17 +401,14 @@ def _maps_uint8(u, f, div, bufs):
         limits = _limits(np.nan, np.nan, div)
     else:
         limits = _limits(min(found), max(found), div)
-    # ...then the blocks with zeros again, with the infinities replaced as the appendix does.
-    final = []
-    for c in CHANNELS:
-        t = _scaled_table(div[c]).copy()
-        t[t == np.inf] = limits[c][1]
-        t[t == -np.inf] = limits[c][0]
-        final.append(t)
+    # ...then, in the blocks with zeros, the infinities (NaNs that remember them) replaced by
+    # the extremes, as the appendix does; 0/0 stays an ordinary NaN.
     for r0, r1 in flagged:
-        ii = blocks.index(r0, r1)
-        for k in range(3):
-            np.take(final[k], ii[..., k], mode="clip", out=outs[k][r0:r1])
+        for k, c in enumerate(CHANNELS):
+            o = outs[k][r0:r1]
+            bits = o.view(np.uint64)
+            np.copyto(o, limits[c][1], where=bits == _NAN_PLUS_INF)
+            np.copyto(o, limits[c][0], where=bits == _NAN_MINUS_INF)
         _sum_rgb(bufs, r0, r1)
     return limits, None
 

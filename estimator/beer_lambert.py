@@ -43,8 +43,8 @@ import numpy as np
 from sim.errors import InputError, check_choice
 
 from . import attenuation as att
-from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, SATURATED, ZERO,
-                     Calibration, check_pair, combine_status)
+from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration,
+                     check_pair, combine_status)
 from .result import EstimateResult
 
 MAP_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")

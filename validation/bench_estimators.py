@@ -66,7 +66,6 @@ def make_pair(seed: int = 0):
     """(unfiltered, filtered, meta) at 1920 x 1080: see the module docstring."""
     from PIL import Image
 
-    from estimator.meta import build_meta
     from estimator.synthetic import plane_pair
     from sim.camera.isp import ISPSettings, process_pair
 

@@ -259,7 +259,6 @@ def _segment_scene(with_water_and_sand=True):
     from sim.camera.isp import ISPSettings
 
     cam = Camera(depth_m=6.0, width=48, height=36, fov_deg=50.0, pitch_deg=-20.0)
-    rays = cam.rays()
     wall = plane_ranges(cam, point_m=(0, 3.0, -6), normal=(0, -1, 0))
     floor = plane_ranges(cam, point_m=(0, 0, -7.5), normal=(0, 0, 1))
     rng = wall.copy()

@@ -179,3 +179,17 @@ def test_figures_are_written(tmp_path, rng):
                                   p.name == "difference.png" else 400)
     diff = np.asarray(Image.open(tmp_path / "difference.png"))
     assert np.array_equal(diff, np.clip(f.astype(int) - u.astype(int), 0, 255))
+
+
+def test_limits_without_zeros_match_the_appendix(rng):
+    """8-bit pairs with no zero take the one-pass path; their min/max are found from the maps
+    on first use and must be the appendix's."""
+    u = rng.integers(1, 256, (17, 19, 3)).astype(np.uint8)
+    f = rng.integers(1, 256, (17, 19, 3)).astype(np.uint8)
+    m = thesis.estimate(u, f, coefficients="table3")
+    phi = thesis.phi_per_m("table3")
+    ref = appendix(u, f, (phi["red"], phi["green"], phi["blue"]))
+    _assert_same(m, ref)
+    for k, c in enumerate(("red", "green", "blue")):
+        assert m.limits[c] == ref["limits"][k]
+    assert m.replaced == {f"{c}.{s}": 0 for c in ("red", "green", "blue") for s in ("+inf", "-inf")}

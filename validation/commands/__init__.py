@@ -1,7 +1,8 @@
 """One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
 
 from .doctor import doctor
+from .estimate import estimate
 from .optics import optics
 from .render import render
 
-COMMANDS = [optics, render, doctor]
+COMMANDS = [optics, render, estimate, doctor]

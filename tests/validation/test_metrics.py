@@ -1,0 +1,163 @@
+"""validation.metrics: hand-computed values, invariances and refusals."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.errors import InputError
+from validation.metrics import METRIC_KEYS, compute, pearson, spearman
+
+
+def test_hand_computed_values_without_alignment():
+    g = np.array([1.0, 2.0, 4.0])
+    p = np.array([1.5, 2.0, 3.0])
+    m = compute(p, g, align="none")
+    # errors 0.5, 0, -1
+    assert m.abs_rel == pytest.approx((0.5 / 1 + 0 + 1 / 4) / 3)
+    assert m.sq_rel == pytest.approx((0.25 / 1 + 0 + 1 / 4) / 3)
+    assert m.rmse == pytest.approx(math.sqrt((0.25 + 0 + 1) / 3))
+    assert m.rmse_log == pytest.approx(math.sqrt((math.log(1.5) ** 2 + math.log(0.75) ** 2) / 3))
+    # ratios max(p/g, g/p) = 1.5, 1, 4/3: below 1.25 only the middle one; all below 1.5625
+    assert m.delta1 == pytest.approx(1 / 3)
+    assert m.delta2 == 1.0 and m.delta3 == 1.0
+    assert m.spearman == pytest.approx(1.0)
+    assert m.valid_fraction == 1.0 and m.n_valid == 3
+    assert (m.scale, m.shift) == (1.0, 0.0)
+
+
+def test_scale_shift_alignment_recovers_an_affine_map_exactly():
+    g = np.array([1.0, 2.0, 4.0])
+    p = np.array([1.5, 2.0, 3.0])          # p = g / 2 + 1, so g = 2 p - 2
+    m = compute(p, g)
+    assert m.scale == pytest.approx(2.0) and m.shift == pytest.approx(-2.0)
+    assert m.abs_rel == pytest.approx(0.0, abs=1e-12) and m.rmse == pytest.approx(0.0, abs=1e-12)
+    assert m.delta1 == 1.0 and m.pearson == pytest.approx(1.0)
+
+
+def test_correlations_hand_computed():
+    # p ranks 1..4, g ranks 1,3,2,4: deviations (-1.5,-.5,.5,1.5) and (-1.5,.5,-.5,1.5), r = 4/5
+    assert pearson([1, 2, 3, 4], [1, 3, 2, 4]) == pytest.approx(0.8)
+    assert spearman([1, 2, 3, 4], [1, 3, 2, 4]) == pytest.approx(0.8)
+    # a monotone but non-linear map: ranks agree perfectly, values do not
+    assert spearman([1, 2, 3, 100], [1, 2, 3, 4]) == pytest.approx(1.0)
+    assert pearson([1, 2, 3, 100], [1, 2, 3, 4]) < 0.8
+    # ties take the average rank: ranks (1.5, 1.5, 3) against (1, 2, 3)
+    r = np.array([1.5, 1.5, 3.0]) - 2
+    assert spearman([5, 5, 7], [1, 2, 3]) == pytest.approx(r @ np.array([-1, 0, 1]) / math.sqrt((r @ r) * 2))
+
+
+def test_median_alignment_hand_computed():
+    m = compute([1.0, 2.0, 3.0], [2.0, 4.0, 8.0], align="median")
+    assert m.scale == pytest.approx(2.0) and m.shift == 0.0        # aligned 2, 4, 6
+    assert m.abs_rel == pytest.approx((2 / 8) / 3)
+    assert m.rmse == pytest.approx(math.sqrt(4 / 3))
+
+
+def test_backwards_estimator_is_exposed_by_sign_not_hidden_by_alignment():
+    rng = np.random.default_rng(1)
+    g = rng.uniform(1, 10, size=(6, 5))
+    m = compute(-g + 3.0, g)
+    assert m.scale == pytest.approx(-1.0) and m.shift == pytest.approx(3.0)
+    assert m.abs_rel == pytest.approx(0.0, abs=1e-12)     # errors alone would not tell
+    assert m.spearman == pytest.approx(-1.0) and m.ranks_backwards
+    # declaring sense = -1 makes the same numbers correct
+    ok = compute(-g + 3.0, g, sense=-1)
+    assert ok.spearman == pytest.approx(1.0) and ok.scale == pytest.approx(1.0) and not ok.ranks_backwards
+
+
+def test_invariance_to_positive_scale_and_shift_of_the_prediction():
+    rng = np.random.default_rng(2)
+    g = rng.uniform(1, 10, size=(8, 9))
+    p = g + rng.normal(0, 0.7, size=g.shape)
+    base = compute(p, g)
+    for a, b in ((3.0, 0.0), (0.01, -5.0), (250.0, 1e3)):
+        other = compute(a * p + b, g)
+        for key in METRIC_KEYS:
+            assert other[key] == pytest.approx(base[key], rel=1e-9, abs=1e-12), key
+    flipped = compute(-2.0 * p + 1.0, g)
+    assert flipped.abs_rel == pytest.approx(base.abs_rel)
+    assert flipped.spearman == pytest.approx(-base.spearman)
+    assert flipped.pearson == pytest.approx(-base.pearson)
+    # median alignment is invariant to scale (not shift)
+    med = compute(p, g, align="median")
+    assert compute(7.0 * p, g, align="median").abs_rel == pytest.approx(med.abs_rel)
+    assert compute(p + 5.0, g, align="median").abs_rel != pytest.approx(med.abs_rel)
+
+
+def test_invariance_to_a_common_permutation_of_pixels():
+    rng = np.random.default_rng(3)
+    g = rng.uniform(1, 10, size=60)
+    p = np.log(g) + rng.normal(0, 0.2, 60)
+    mask = rng.uniform(size=60) > 0.2
+    base = compute(p, g, mask=mask)
+    perm = rng.permutation(60)
+    other = compute(p[perm].reshape(6, 10), g[perm].reshape(6, 10), mask=mask[perm].reshape(6, 10))
+    for key in base:
+        if isinstance(base[key], float):
+            assert other[key] == pytest.approx(base[key], rel=1e-12, abs=1e-15), key
+    # negative control: permuting only the prediction destroys the agreement
+    broken = compute(p[perm], g, mask=mask)
+    assert broken.spearman < 0.5 < base.spearman
+
+
+def test_mask_excludes_pixels_and_sets_valid_fraction():
+    g = np.array([[1.0, 2.0], [3.0, 4.0]])
+    p = np.array([[1.0, np.nan], [3.0, 40.0]])
+    mask = np.array([[True, False], [True, False]])
+    m = compute(p, g, mask=mask, align="none")
+    assert m.n_valid == 2 and m.valid_fraction == 0.5 and m.abs_rel == 0.0
+
+
+def test_nonpositive_truth_and_prediction_are_excluded_and_counted():
+    g = np.array([0.0, 1.0, 2.0, 4.0])
+    p = np.array([0.5, -1.0, 2.0, 4.0])
+    m = compute(p, g, align="none")
+    assert m.n_truth_nonpositive == 1 and m.n_pred_nonpositive == 1
+    assert m.abs_rel == pytest.approx((2 / 1 + 0 + 0) / 3)         # over g > 0
+    assert m.rmse_log == pytest.approx(0.0)                         # over a > 0 and g > 0
+    assert m.delta1 == pytest.approx(2 / 3)                         # a <= 0 fails every delta
+    assert m.rmse == pytest.approx(math.sqrt((0.25 + 4) / 4))       # over all valid pixels
+
+
+def test_constant_prediction_has_no_ranking_information():
+    m = compute(np.full(5, 2.0), np.arange(1.0, 6.0))
+    assert math.isnan(m.spearman) and math.isnan(m.pearson)
+    assert m.scale == 0.0 and m.shift == pytest.approx(3.0)
+
+
+def test_inputs_are_not_mutated():
+    g = np.linspace(1, 5, 12).reshape(3, 4)
+    p = g * 2 + 0.1
+    mask = np.ones_like(g, bool)
+    copies = [a.copy() for a in (p, g, mask)]
+    compute(p, g, mask=mask)
+    for a, b in zip((p, g, mask), copies):
+        assert np.array_equal(a, b)
+
+
+def test_result_is_a_frozen_mapping():
+    m = compute([1.0, 2.0, 3.0], [1.0, 2.0, 3.5])
+    assert set(METRIC_KEYS) <= set(m) and m["abs_rel"] == m.abs_rel
+    with pytest.raises(Exception):
+        m.abs_rel = 0.0  # frozen
+    with pytest.raises(KeyError):
+        m["nope"]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(pred=np.ones(3), truth=np.ones(4)), "shape"),
+    (dict(pred=np.ones(3), truth=np.ones(3), mask=np.ones(2, bool)), "mask has shape"),
+    (dict(pred=np.ones(3), truth=np.ones(3), mask=np.zeros(3, bool)), "no pixels"),
+    (dict(pred=np.array([1.0, np.nan, 2.0]), truth=np.ones(3)), "NaN"),
+    (dict(pred=np.ones(3), truth=np.array([1.0, np.inf, 2.0])), "truth has 1 NaN"),
+    (dict(pred=np.ones(3), truth=np.ones(3), align="scale-shift"), "did you mean .scale_shift."),
+    (dict(pred=np.ones(3), truth=np.ones(3), sense=0), "sense"),
+    (dict(pred=-np.ones(3), truth=np.ones(3), align="median"), "median"),
+    (dict(pred=np.ones(3), truth=np.ones(3), mask=np.ones(3)), "boolean"),
+    (dict(pred=1.0, truth=1.0), "scalar"),
+])
+def test_bad_input_is_one_clear_error(kwargs, match):
+    with pytest.raises(InputError, match=match) as info:
+        compute(kwargs.pop("pred"), kwargs.pop("truth"), **kwargs)
+    assert "\n" not in str(info.value)

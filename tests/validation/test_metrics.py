@@ -161,3 +161,97 @@ def test_bad_input_is_one_clear_error(kwargs, match):
     with pytest.raises(InputError, match=match) as info:
         compute(kwargs.pop("pred"), kwargs.pop("truth"), **kwargs)
     assert "\n" not in str(info.value)
+
+
+# --- range resolution (validation.resolution) -------------------------------------------------
+
+from validation.resolution import range_resolution  # noqa: E402
+
+SEC_W = 1.0 / math.cos(math.radians(22.0))
+
+
+def _scene(shape=(40, 50), seed=0):
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(1.0, 6.0, shape)
+    z = rng.uniform(5.0, 10.0, shape)
+    return r, z, z * SEC_W + r
+
+
+def test_resolution_recovers_sigma_over_slope_from_realisations():
+    r, z, p = _scene()
+    rng = np.random.default_rng(5)
+    slope, sigma = -0.8, 0.05
+    clean = 3.0 + slope * r + 0.5 * z
+    est = clean[None] + rng.normal(0, sigma, (8,) + r.shape)
+    curve = range_resolution(est, range_m=r, path_m=p, depth_m=z)
+    assert curve.noise == "realisations" and curve.fit == ("range+depth",)
+    assert curve.slope_per_m[0] == pytest.approx(slope, rel=0.01)
+    assert curve.noise_sigma[0] == pytest.approx(sigma, rel=0.03)
+    assert curve.resolution_m[0] == pytest.approx(sigma / abs(slope), rel=0.04)
+    # negative control: twice the noise must not pass the same tolerance
+    noisy = clean[None] + rng.normal(0, 2 * sigma, (8,) + r.shape)
+    worse = range_resolution(noisy, range_m=r, path_m=p, depth_m=z).resolution_m[0]
+    assert worse != pytest.approx(sigma / abs(slope), rel=0.04)
+    assert worse == pytest.approx(2 * sigma / abs(slope), rel=0.04)
+
+
+def test_residual_noise_from_one_map_agrees_when_the_estimator_is_linear():
+    r, z, p = _scene()
+    est = 1.0 + 0.4 * r - 0.1 * z + np.random.default_rng(6).normal(0, 0.02, r.shape)
+    curve = range_resolution(est, range_m=r, path_m=p, depth_m=z)
+    assert curve.noise == "residual" and curve.n_realisations == 1
+    assert curve.resolution_m[0] == pytest.approx(0.02 / 0.4, rel=0.04)
+
+
+def test_resolution_binned_by_path_follows_an_exponential_signal():
+    # E = A exp(-k P): dE/dr = -k E, so dr_min(P) = sigma / (k A exp(-k P)).
+    r, z, p = _scene((120, 150), seed=1)
+    a, k, sigma = 50.0, 0.35, 0.01
+    rng = np.random.default_rng(7)
+    est = a * np.exp(-k * p)[None] + rng.normal(0, sigma, (6,) + r.shape)
+    edges = np.arange(7.0, 16.0, 1.0)
+    curve = range_resolution(est, range_m=r, path_m=p, depth_m=z, path_edges_m=edges)
+    expected = sigma / (k * a * np.exp(-k * curve.path_m))
+    assert all(f == "range+depth" for f in curve.fit)
+    assert np.allclose(curve.resolution_m, expected, rtol=0.06)
+    assert np.all(np.diff(curve.resolution_m) > 0)          # resolution worsens with path
+    rows = curve.rows()
+    assert len(rows) == len(edges) - 1 and rows[0]["fit"] == "range+depth"
+
+
+def test_an_estimator_blind_to_range_has_no_resolution():
+    r, z, p = _scene()
+    rng = np.random.default_rng(8)
+    est = (2.0 * z)[None] + rng.normal(0, 0.05, (4,) + r.shape)
+    res = range_resolution(est, range_m=r, path_m=p, depth_m=z).resolution_m[0]
+    assert res > 2.0      # versus 0.0625 m for the informative estimator above
+    # without the depth covariate the fit cannot tell depth from range: must not be trusted
+    # to be finite-and-small either; it is the documented 'range only' fit
+    only = range_resolution(est, range_m=r, path_m=p)
+    assert only.fit == ("range",)
+
+
+def test_collinear_range_and_depth_and_sparse_bins_are_reported_not_fitted():
+    r = np.linspace(1, 5, 200).reshape(10, 20)
+    z = 10.0 - r                          # path constant: depth and range cannot be separated
+    est = np.stack([r, r + 0.01])
+    curve = range_resolution(est, range_m=r, path_m=z + r, depth_m=z)
+    assert curve.fit == ("collinear",) and math.isnan(curve.resolution_m[0])
+    r2, z2, p2 = _scene((10, 10))
+    sparse = range_resolution(np.stack([r2, r2]), range_m=r2, path_m=p2, depth_m=z2,
+                              path_edges_m=[0.0, 1.0, 100.0])
+    assert sparse.fit[0] == "too-few-pixels" and sparse.n_pixels[0] == 0
+    assert sparse.fit[1] == "range+depth"
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(noise="realisations"), "at least 2 realisations"),
+    (dict(noise="bootstrap"), "noise source"),
+    (dict(path_edges_m=[3.0, 2.0]), "increasing"),
+    (dict(mask=np.ones((2, 2), bool)), "mask"),
+    (dict(min_pixels=1), "min_pixels"),
+])
+def test_resolution_refuses_bad_input(kwargs, match):
+    r, z, p = _scene((6, 6))
+    with pytest.raises(InputError, match=match):
+        range_resolution(r + 0.0, range_m=r, path_m=p, depth_m=z, **kwargs)

@@ -1,0 +1,240 @@
+"""D_max: the total light path at which an estimator stops carrying range information.
+
+The thesis (Jones 2017, ch. IV) defines a local limit D_max,l of total path (depth + range) past
+which colour-shift ranging stops working, and places it between 10.3 and 13.3 m for clear Oahu
+water and an 8-bit GoPro. Here it is *measured*, per setting (water x filter x camera x ISP x
+method), by an explicit criterion on a per-case metric:
+
+``spearman``    the case passes while Spearman's rho of the (sense-corrected) estimate with the
+                true distance is >= threshold (default 0.5)
+``resolution``  the case passes while the 1-sigma range resolution (:mod:`validation.resolution`)
+                is <= threshold m (default 0.5 m)
+``abs_rel``     the case passes while AbsRel after alignment is <= threshold (default 0.25)
+
+A NaN metric (no valid pixels, a constant map) fails. Cases at the same path are combined by
+``aggregate``: ``median`` (default) or ``worst`` (the least favourable case).
+
+With the combined values at paths p_1 < ... < p_n and k the last passing index, **D_max is the
+smallest path beyond which the criterion fails**: it lies between p_k and p_(k+1) and is found
+by interpolating the metric to the threshold, linearly in the metric for ``spearman`` and
+``abs_rel`` and linearly in its logarithm for ``resolution`` (which grows roughly
+exponentially with path). The outcome is always stated, never a silent number:
+
+``crossed``                  D_max interpolated between the bracketing paths
+``crossed-not-interpolable`` bracketed, but the failing value is not finite (e.g. NaN: no
+                             valid pixels), so only the bracket is given
+``not-reached``              every path up to the sweep's longest passes: D_max > path_max_m
+``fails-everywhere``         even the shortest path fails: D_max < path_min_m
+``no-data``                  no cases for the setting
+
+``n_fail_below`` counts failing paths below p_k: a non-zero value means the metric is not
+monotone in path (it recovered after failing), and D_max should be read with care.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from sim.errors import InputError, check_choice
+
+from .report_io import atomic_write_csv
+
+
+@dataclass(frozen=True)
+class Criterion:
+    name: str
+    metric: str               # column of results.csv
+    direction: str            # "at_least" or "at_most"
+    default_threshold: float
+    interpolation: str        # "linear" or "log"
+    description: str
+
+    def passes(self, value: float, threshold: float) -> bool:
+        if not math.isfinite(value):
+            return False if math.isnan(value) else (value > 0) == (self.direction == "at_least")
+        return value >= threshold if self.direction == "at_least" else value <= threshold
+
+    @property
+    def worst(self) -> float:
+        return -math.inf if self.direction == "at_least" else math.inf
+
+
+CRITERIA = {
+    "spearman": Criterion("spearman", "spearman", "at_least", 0.5, "linear",
+                          "Spearman rank correlation with true distance >= threshold"),
+    "resolution": Criterion("resolution", "resolution_m", "at_most", 0.5, "log",
+                            "1-sigma range resolution <= threshold m"),
+    "abs_rel": Criterion("abs_rel", "abs_rel", "at_most", 0.25, "linear",
+                         "AbsRel after alignment <= threshold"),
+}
+AGGREGATES = ("median", "worst")
+OUTCOMES = ("crossed", "crossed-not-interpolable", "not-reached", "fails-everywhere", "no-data")
+
+
+def criterion(name: str) -> Criterion:
+    check_choice(name, list(CRITERIA), name="D_max criterion")
+    return CRITERIA[name]
+
+
+@dataclass(frozen=True)
+class DmaxResult:
+    """One D_max finding (one row of ``dmax.csv`` without the setting columns)."""
+
+    criterion: str
+    metric: str
+    direction: str
+    threshold: float
+    aggregate: str
+    outcome: str
+    d_max_m: float            # NaN unless outcome == "crossed"
+    path_pass_m: float        # last passing path (NaN if none)
+    path_fail_m: float        # first failing path after it (NaN if none)
+    metric_pass: float
+    metric_fail: float
+    path_min_m: float
+    path_max_m: float
+    n_paths: int
+    n_cases: int
+    n_fail_below: int
+
+    @property
+    def note(self) -> str:
+        op = ">=" if self.direction == "at_least" else "<="
+        crit = f"{self.metric} {op} {self.threshold:g}"
+        if self.outcome == "crossed":
+            return (f"D_max = {self.d_max_m:.2f} m ({crit} fails beyond it; bracket "
+                    f"{self.path_pass_m:g}-{self.path_fail_m:g} m)")
+        if self.outcome == "crossed-not-interpolable":
+            return (f"D_max between {self.path_pass_m:g} and {self.path_fail_m:g} m ({crit}; the "
+                    "failing value is not finite, so no interpolation)")
+        if self.outcome == "not-reached":
+            return f"D_max > {self.path_max_m:g} m: {crit} holds over the whole sweep"
+        if self.outcome == "fails-everywhere":
+            return f"D_max < {self.path_min_m:g} m: {crit} fails at every path in the sweep"
+        return "no cases for this setting"
+
+    def as_row(self) -> dict:
+        return {**asdict(self), "note": self.note}
+
+
+def _combine(paths: np.ndarray, values: np.ndarray, crit: Criterion, aggregate: str):
+    key = np.round(paths, 9)
+    uniq = np.unique(key)
+    out = np.empty(len(uniq))
+    for i, u in enumerate(uniq):
+        v = values[key == u]
+        v = np.where(np.isnan(v), crit.worst, v)
+        if aggregate == "median":
+            with np.errstate(invalid="ignore"):
+                med = float(np.median(v))
+            out[i] = crit.worst if math.isnan(med) else med   # -inf and +inf in the middle
+        else:
+            out[i] = float(v.min() if crit.direction == "at_least" else v.max())
+    return uniq, out
+
+
+def _interpolate(p0, v0, p1, v1, thr, how) -> float:
+    if how == "log":
+        if v0 <= 0 or v1 <= 0 or thr <= 0:
+            return float("nan")
+        v0, v1, thr = math.log(v0), math.log(v1), math.log(thr)
+    if v1 == v0:
+        return float(p0)
+    f = min(max((thr - v0) / (v1 - v0), 0.0), 1.0)
+    return float(p0 + f * (p1 - p0))
+
+
+def d_max(path_m, values, *, criterion_name: str, threshold: float | None = None,
+          aggregate: str = "median") -> DmaxResult:
+    """D_max of one setting from per-case ``path_m`` and metric ``values`` (module docstring)."""
+    crit = criterion(criterion_name)
+    check_choice(aggregate, AGGREGATES, name="D_max aggregate")
+    thr = crit.default_threshold if threshold is None else float(threshold)
+    if not math.isfinite(thr):
+        raise InputError(f"D_max threshold for {crit.name} must be a finite number, not {threshold!r}")
+    if crit.interpolation == "log" and thr <= 0:
+        raise InputError(f"the {crit.name} threshold must be > 0 m, not {thr:g}")
+    p = np.asarray(path_m, dtype=float).ravel()
+    v = np.asarray(values, dtype=float).ravel()
+    if p.shape != v.shape:
+        raise InputError(f"{p.size} paths but {v.size} metric values")
+    if np.any(~np.isfinite(p)):
+        raise InputError("paths must be finite numbers in m")
+    base = dict(criterion=crit.name, metric=crit.metric, direction=crit.direction, threshold=thr,
+                aggregate=aggregate, n_cases=int(p.size))
+    nan = float("nan")
+    if p.size == 0:
+        return DmaxResult(**base, outcome="no-data", d_max_m=nan, path_pass_m=nan, path_fail_m=nan,
+                          metric_pass=nan, metric_fail=nan, path_min_m=nan, path_max_m=nan,
+                          n_paths=0, n_fail_below=0)
+    paths, vals = _combine(p, v, crit, aggregate)
+    ok = np.array([crit.passes(x, thr) for x in vals])
+    common = dict(base, path_min_m=float(paths[0]), path_max_m=float(paths[-1]), n_paths=len(paths))
+    if not ok.any():
+        return DmaxResult(**common, outcome="fails-everywhere", d_max_m=nan, path_pass_m=nan,
+                          path_fail_m=float(paths[0]), metric_pass=nan, metric_fail=float(vals[0]),
+                          n_fail_below=0)
+    k = int(np.flatnonzero(ok)[-1])
+    n_fail_below = int((~ok[:k]).sum())
+    if k == len(paths) - 1:
+        return DmaxResult(**common, outcome="not-reached", d_max_m=nan, path_pass_m=float(paths[k]),
+                          path_fail_m=nan, metric_pass=float(vals[k]), metric_fail=nan,
+                          n_fail_below=n_fail_below)
+    p0, v0, p1, v1 = float(paths[k]), float(vals[k]), float(paths[k + 1]), float(vals[k + 1])
+    dm = _interpolate(p0, v0, p1, v1, thr, crit.interpolation) if math.isfinite(v1) else nan
+    outcome = "crossed" if math.isfinite(dm) else "crossed-not-interpolable"
+    return DmaxResult(**common, outcome=outcome, d_max_m=dm, path_pass_m=p0, path_fail_m=p1,
+                      metric_pass=v0, metric_fail=v1, n_fail_below=n_fail_below)
+
+
+def _as_float(x) -> float:
+    if x is None or x == "":
+        return float("nan")
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        raise InputError(f"metric value {x!r} is not a number") from None
+
+
+def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
+               criteria: Sequence[tuple[str, float | None]], path_key: str = "path_m",
+               aggregate: str = "median") -> list[dict]:
+    """D_max rows for every setting (distinct values of ``setting_keys``) and criterion.
+
+    ``rows``: per-case results (mappings with ``path_key``, the setting keys and each
+    criterion's metric column). Returns ``dmax.csv`` rows: the setting columns, then
+    :class:`DmaxResult`'s fields, ``path_key`` and a one-line ``note``.
+    """
+    if not criteria:
+        raise InputError("give at least one D_max criterion, e.g. ('spearman', 0.5)")
+    for name, _ in criteria:
+        criterion(name)
+    groups: dict[tuple, list[Mapping]] = {}
+    for row in rows:
+        missing = [k for k in (*setting_keys, path_key) if k not in row]
+        if missing:
+            raise InputError(f"a result row lacks the column(s) {', '.join(missing)} needed for D_max")
+        groups.setdefault(tuple(str(row[k]) for k in setting_keys), []).append(row)
+    out = []
+    for key, group in groups.items():
+        paths = [_as_float(r[path_key]) for r in group]
+        for name, thr in criteria:
+            crit = CRITERIA[name]
+            vals = [_as_float(r.get(crit.metric)) for r in group]
+            res = d_max(paths, vals, criterion_name=name, threshold=thr, aggregate=aggregate)
+            out.append({**dict(zip(setting_keys, key)), **res.as_row(), "path_key": path_key})
+    return out
+
+
+def dmax_columns(setting_keys: Sequence[str]) -> list[str]:
+    fields = [f for f in DmaxResult.__dataclass_fields__]
+    return [*setting_keys, *fields, "path_key", "note"]
+
+
+def write_dmax_csv(path, rows: Sequence[Mapping], *, setting_keys: Sequence[str]):
+    """Write ``dmax.csv`` atomically."""
+    return atomic_write_csv(path, rows, dmax_columns(setting_keys))

@@ -1,0 +1,108 @@
+"""Atomic file writing for everything the validation harness writes (results, D_max, reports).
+
+A file is written under a temporary name in the same folder, flushed and fsync'ed, then renamed
+over the target with :func:`os.replace`, which is atomic on POSIX and Windows: a reader (or a
+resumed run after a kill) sees either the old file or the complete new one, never a torn one.
+Temporary names start with ``.`` and end with ``.tmp`` so that globbing for results skips them.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+
+def atomic_write_bytes(path, data: bytes) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def atomic_write_text(path, text: str) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _json_safe(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None if math.isnan(x) else ("inf" if x > 0 else "-inf")
+    if isinstance(x, dict):
+        return {str(k): _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if hasattr(x, "item") and callable(x.item):  # numpy scalars
+        return _json_safe(x.item())
+    return x
+
+
+def _json_restore(x):
+    if x is None:
+        return float("nan")
+    if x == "inf":
+        return float("inf")
+    if x == "-inf":
+        return float("-inf")
+    return x
+
+
+def atomic_write_json(path, obj) -> Path:
+    """JSON with NaN written as null and infinities as "inf"/"-inf" (strict JSON)."""
+    return atomic_write_text(path, json.dumps(_json_safe(obj), indent=1, sort_keys=True,
+                                              allow_nan=False) + "\n")
+
+
+def read_json(path):
+    return json.loads(Path(path).read_text())
+
+
+def restore_floats(row: dict, float_keys) -> dict:
+    """Undo :func:`atomic_write_json`'s encoding of NaN/inf for the given keys."""
+    return {k: (_json_restore(v) if k in float_keys else v) for k, v in row.items()}
+
+
+def format_csv_value(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if hasattr(v, "item") and callable(v.item):
+        return format_csv_value(v.item())
+    return str(v)
+
+
+def atomic_write_csv(path, rows, columns) -> Path:
+    """CSV with the given column order; missing values are empty, floats at full precision."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for row in rows:
+        writer.writerow([format_csv_value(row.get(c)) for c in columns])
+    return atomic_write_text(path, buf.getvalue())
+
+
+def read_csv(path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))

@@ -123,9 +123,12 @@ def _as_map(x, name: str) -> np.ndarray:
 
 
 def _rank(x: np.ndarray) -> np.ndarray:
-    from scipy.stats import rankdata
-
-    return rankdata(x, method="average")
+    """Ranks 1..n, tied values sharing their average rank (scipy's rankdata 'average')."""
+    order = np.argsort(x, kind="mergesort")
+    ranks = np.empty(len(x))
+    ranks[order] = np.arange(1, len(x) + 1)
+    _, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
+    return (np.bincount(inverse, weights=ranks) / counts)[inverse]
 
 
 def _pearson(x: np.ndarray, y: np.ndarray) -> float:

@@ -52,13 +52,12 @@ def _json_safe(x):
     return x
 
 
-def _json_restore(x):
+def restore_value(x):
+    """Undo :func:`atomic_write_json`'s encoding: null -> NaN, "inf"/"-inf" -> infinities."""
     if x is None:
         return float("nan")
-    if x == "inf":
-        return float("inf")
-    if x == "-inf":
-        return float("-inf")
+    if isinstance(x, str) and x in ("inf", "-inf"):
+        return float(x)
     return x
 
 
@@ -72,11 +71,6 @@ def read_json(path):
     return json.loads(Path(path).read_text())
 
 
-def restore_floats(row: dict, float_keys) -> dict:
-    """Undo :func:`atomic_write_json`'s encoding of NaN/inf for the given keys."""
-    return {k: (_json_restore(v) if k in float_keys else v) for k, v in row.items()}
-
-
 def format_csv_value(v) -> str:
     if v is None:
         return ""
@@ -87,7 +81,7 @@ def format_csv_value(v) -> str:
             return "nan"
         if math.isinf(v):
             return "inf" if v > 0 else "-inf"
-        return repr(v)
+        return repr(float(v))
     if hasattr(v, "item") and callable(v.item):
         return format_csv_value(v.item())
     return str(v)

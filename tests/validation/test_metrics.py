@@ -255,3 +255,14 @@ def test_resolution_refuses_bad_input(kwargs, match):
     r, z, p = _scene((6, 6))
     with pytest.raises(InputError, match=match):
         range_resolution(r + 0.0, range_m=r, path_m=p, depth_m=z, **kwargs)
+
+
+def test_ranks_agree_with_scipy_including_ties():
+    from scipy.stats import rankdata, spearmanr
+
+    rng = np.random.default_rng(11)
+    x = rng.integers(0, 6, 200).astype(float)      # many ties
+    y = x + rng.normal(0, 2, 200)
+    from validation.metrics import _rank
+    assert np.allclose(_rank(x), rankdata(x))
+    assert spearman(x, y) == pytest.approx(spearmanr(x, y).statistic, rel=1e-12)

@@ -705,9 +705,12 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         check_choice(m, backend.methods, name="estimator method")
     cases = expand(spec)
     (out / "cases").mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / "sweep.json", {"name": spec.name, "spec_hash": spec.spec_hash,
-                                           "spec": spec.raw, "n_cases": len(cases),
-                                           "methods": list(methods), "backend": backend.name})
+    atomic_write_json(out / "sweep.json", {
+        "name": spec.name, "description": spec.raw.get("description", ""), "spec_hash": spec.spec_hash,
+        "spec": spec.raw, "n_cases": len(cases), "methods": list(methods), "backend": backend.name,
+        "runner": runner.name, "grid_axes": list(spec.grid), "dmax_setting": list(spec.dmax_setting),
+        "dmax_criteria": [list(c) for c in spec.dmax_criteria], "dmax_path": spec.dmax_path,
+        "relative_truth": spec.relative_truth, "noise_realisations": spec.noise_realisations})
     samples = _choose_samples(spec, cases)
     done: dict[str, list] = {}
     if resume:

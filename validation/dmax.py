@@ -9,6 +9,8 @@ method), by an explicit criterion on a per-case metric:
                 true distance is >= threshold (default 0.5)
 ``resolution``  the case passes while the 1-sigma range resolution (:mod:`validation.resolution`)
                 is <= threshold m (default 0.5 m)
+``resolution_block``  the same for the resolution of a b x b pixel object (the sweep's
+                ``resolution_block_px``; default 0.5 m)
 ``abs_rel``     the case passes while AbsRel after alignment is <= threshold (default 0.25)
 
 A NaN metric (no valid pixels, a constant map) fails. Cases at the same path are combined by
@@ -17,7 +19,7 @@ A NaN metric (no valid pixels, a constant map) fails. Cases at the same path are
 With the combined values at paths p_1 < ... < p_n and k the last passing index, **D_max is the
 smallest path beyond which the criterion fails**: it lies between p_k and p_(k+1) and is found
 by interpolating the metric to the threshold, linearly in the metric for ``spearman`` and
-``abs_rel`` and linearly in its logarithm for ``resolution`` (which grows roughly
+``abs_rel`` and linearly in its logarithm for the resolutions (which grow roughly
 exponentially with path). The outcome is always stated, never a silent number:
 
 ``crossed``                  D_max interpolated between the bracketing paths
@@ -68,6 +70,8 @@ CRITERIA = {
                           "Spearman rank correlation with true distance >= threshold"),
     "resolution": Criterion("resolution", "resolution_m", "at_most", 0.5, "log",
                             "1-sigma range resolution <= threshold m"),
+    "resolution_block": Criterion("resolution_block", "resolution_block_m", "at_most", 0.5, "log",
+                                  "1-sigma range resolution of a b x b pixel object <= threshold m"),
     "abs_rel": Criterion("abs_rel", "abs_rel", "at_most", 0.25, "linear",
                          "AbsRel after alignment <= threshold"),
 }

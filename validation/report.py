@@ -41,7 +41,7 @@ NUMERIC_COLUMNS = {"depth_m", "range_m", "path_m", "true_path_median_m", "true_r
                    "delta1", "delta2", "delta3", "spearman", "pearson", "valid_fraction", "scale",
                    "shift", "n_valid", "coverage", "abs_rel_constant", "spearman_range",
                    "spearman_path", "resolution_m", "resolution_total_m", "resolution_slope_per_m",
-                   "resolution_sigma", "d_max_m", "path_pass_m", "path_fail_m", "metric_pass",
+                   "resolution_sigma", "resolution_block_m", "d_max_m", "path_pass_m", "path_fail_m", "metric_pass",
                    "metric_fail", "threshold", "path_min_m", "path_max_m", "case_index"}
 
 THESIS_CLAIM = ("The thesis (Jones 2017, ch. IV) places the local limit D_max,l between 10.3 and "
@@ -216,6 +216,11 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
                                          criterion="resolution", panel_keys=panel_keys, log=True,
                                          path_key=path_key, threshold=criteria.get("resolution")),
                           f"{m} resolution vs path"))
+        if "resolution_block" in criteria:
+            parts.append(_img(rf.path_figure(rows, dmax_rows, method=m, metric="resolution_block_m",
+                                             criterion="resolution_block", panel_keys=panel_keys, log=True,
+                                             path_key=path_key, threshold=criteria.get("resolution_block")),
+                              f"{m} object (block) resolution vs path"))
 
     # channels
     h2("channels")

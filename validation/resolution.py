@@ -16,6 +16,10 @@ the 1-sigma range resolution, in metres and independent of the estimator's units
 alignment. It grows where the signal's slope collapses (red light is gone) or its noise grows
 (few photons, coarse quantisation), which is what bounds the method's useful path (D_max).
 
+For an object of b x b pixels the estimate is averaged over the object first
+(:func:`block_mean`), which lowers uncorrelated noise by up to b but not noise that is correlated
+between neighbouring pixels (JPEG blocks, demosaicking), nor any systematic error.
+
 Noise sigma_E comes from one of two sources (``noise``):
 
 ``"realisations"``  K >= 2 maps of the same scene with independent sensor noise (different ISP
@@ -171,3 +175,33 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
     return ResolutionCurve(noise=mode, n_realisations=k, path_edges_m=edges, path_m=out["path"],
                            n_pixels=counts, noise_sigma=out["sigma"], slope_per_m=out["slope"],
                            resolution_m=out["res"], fit=tuple(fits))
+
+
+def block_mean(maps, mask, *, block_px: int, min_fraction: float = 0.75):
+    """Average ``maps`` (... x H x W) over b x b blocks of the pixels ``mask`` admits.
+
+    Returns ``(block_maps, block_mask)`` of shape (... x H//b x W//b); a block is valid when at
+    least ``min_fraction`` of its pixels are (trailing rows and columns that do not fill a block
+    are dropped). Used for the range resolution of objects of b x b pixels.
+    """
+    b = int(block_px)
+    if b < 1:
+        raise InputError(f"block_px must be a whole number >= 1, not {block_px!r}")
+    if not 0.0 < min_fraction <= 1.0:
+        raise InputError("min_fraction must lie in (0, 1]")
+    x = np.asarray(maps, dtype=np.float64)
+    m = np.asarray(mask, dtype=bool)
+    h, w = m.shape
+    if x.shape[-2:] != (h, w):
+        raise InputError(f"maps end in shape {x.shape[-2:]}, mask is {(h, w)}")
+    hb, wb = h // b, w // b
+    if hb == 0 or wb == 0:
+        raise InputError(f"blocks of {b} px do not fit an image of {w} x {h} px")
+    lead = x.shape[:-2]
+    xs = np.where(m, x, 0.0)[..., :hb * b, :wb * b].reshape(lead + (hb, b, wb, b))
+    ms = m[:hb * b, :wb * b].reshape(hb, b, wb, b)
+    count = ms.sum(axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = xs.sum(axis=(-3, -1)) / count
+    ok = count >= min_fraction * b * b
+    return np.where(ok, out, np.nan), ok

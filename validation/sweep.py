@@ -56,11 +56,12 @@ from . import dmax as dmax_mod
 from .metrics import METRIC_KEYS, compute, spearman
 from .report_io import (atomic_write_bytes, atomic_write_csv, atomic_write_json, read_json,
                         restore_value)
-from .resolution import range_resolution
+from .resolution import block_mean, range_resolution
 
 # --- the spec ----------------------------------------------------------------------------------
 
-TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisations", "relative_truth",
+TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisations",
+            "resolution_block_px", "relative_truth",
             "align", "estimator_input", "min_valid_pixels", "grid", "case", "waters", "isp",
             "estimator", "dmax", "report")
 CASE_KEYS = ("depth_m", "range_m", "pitch_deg", "fov_deg", "width", "height", "camera_height_m",
@@ -123,6 +124,7 @@ class SweepSpec:
     seed: int
     methods: tuple
     noise_realisations: int
+    resolution_block_px: int
     relative_truth: str
     align: str
     estimator_input: str
@@ -180,6 +182,9 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     k = _expect(raw.get("noise_realisations", 1), int, "noise_realisations")
     if not 1 <= k <= 64:
         raise InputError(f"noise_realisations must be from 1 to 64, not {k}")
+    block = _expect(raw.get("resolution_block_px", 1), int, "resolution_block_px")
+    if not 1 <= block <= 256:
+        raise InputError(f"resolution_block_px must be from 1 to 256, not {block}")
     rel = check_choice(raw.get("relative_truth", "range"), RELATIVE_TRUTHS, name="relative_truth")
     align = check_choice(raw.get("align", "scale_shift"), ("scale_shift", "median"), name="align")
     est_in = check_choice(raw.get("estimator_input", "pixels"), ESTIMATOR_INPUTS, name="estimator_input")
@@ -265,6 +270,7 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
 
     spec = SweepSpec(name=str(raw.get("name", name)), path=path, fast=fast, seed=seed,
                      methods=tuple(methods) if methods else (), noise_realisations=k,
+                     resolution_block_px=block,
                      relative_truth=rel, align=align, estimator_input=est_in,
                      min_valid_pixels=min_valid, grid=grid, case=case, waters=waters, isp=isp,
                      estimator_options=est_opts, dmax_criteria=criteria, dmax_setting=setting,
@@ -347,6 +353,7 @@ def expand(spec: SweepSpec) -> list[Case]:
             raise InputError(f"case {i} ({where}): {exc}") from None
         ident = {"case": resolved, "runner": "fast" if spec.fast else "render",
                  "noise_realisations": spec.noise_realisations, "seed": spec.seed,
+                 "resolution_block_px": spec.resolution_block_px,
                  "methods": list(spec.methods), "estimator": spec.estimator_options,
                  "estimator_input": spec.estimator_input, "relative_truth": spec.relative_truth,
                  "align": spec.align, "min_valid_pixels": spec.min_valid_pixels}
@@ -549,8 +556,10 @@ def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
 
 
 def _resolution(spec: SweepSpec, data: CaseData, results, truth_valid) -> dict:
+    b = spec.resolution_block_px
     out = {"resolution_m": NAN, "resolution_total_m": NAN, "resolution_noise": "",
            "resolution_slope_per_m": NAN, "resolution_sigma": NAN, "resolution_fit": "",
+           "resolution_block_px": b, "resolution_block_m": NAN, "resolution_block_fit": "",
            "n_realisations": len(results)}
     if not results:
         return out
@@ -558,22 +567,33 @@ def _resolution(spec: SweepSpec, data: CaseData, results, truth_valid) -> dict:
     mask = truth_valid.copy()
     for r in results:
         mask &= np.asarray(r.valid, bool)
+    mask &= np.all(np.isfinite(stack), axis=0)
     stack = np.where(mask[None], stack, NAN)
     if mask.sum() < max(spec.min_valid_pixels, 4):
-        out["resolution_fit"] = "too-few-pixels"
+        out["resolution_fit"] = out["resolution_block_fit"] = "too-few-pixels"
         return out
-    kw = dict(range_m=data.truth["range"], path_m=data.truth["path"], depth_m=data.truth["depth"],
-              mask=mask, min_pixels=max(4, spec.min_valid_pixels))
+    truth = {k: np.asarray(data.truth[k], float) for k in ("range", "path", "depth")}
+    kw = dict(range_m=truth["range"], path_m=truth["path"], depth_m=truth["depth"], mask=mask,
+              min_pixels=max(4, spec.min_valid_pixels))
     try:
         total = range_resolution(stack[0], noise="residual", **kw)
-        out["resolution_total_m"] = float(total.resolution_m[0])
         main = range_resolution(stack, noise="auto", **kw) if len(results) >= 2 else total
     except InputError as exc:
         out["resolution_fit"] = f"error: {exc}"
         return out
-    out.update(resolution_m=float(main.resolution_m[0]), resolution_noise=main.noise,
+    out.update(resolution_m=float(main.resolution_m[0]), resolution_total_m=float(total.resolution_m[0]),
+               resolution_noise=main.noise,
                resolution_slope_per_m=float(main.slope_per_m[0] * results[0].sense),
                resolution_sigma=float(main.noise_sigma[0]), resolution_fit=main.fit[0])
+    if b > 1:
+        try:
+            bs, bm = block_mean(stack, mask, block_px=b)
+            bt = {k: block_mean(v, mask, block_px=b)[0] for k, v in truth.items()}
+            blk = range_resolution(bs if len(results) >= 2 else bs[0], range_m=bt["range"],
+                                   path_m=bt["path"], depth_m=bt["depth"], mask=bm, min_pixels=8)
+            out.update(resolution_block_m=float(blk.resolution_m[0]), resolution_block_fit=blk.fit[0])
+        except InputError as exc:
+            out["resolution_block_fit"] = f"error: {exc}"
     return out
 
 
@@ -620,6 +640,7 @@ def result_columns(rows) -> list[str]:
                                    "n_pred_nonpositive", "coverage", "abs_rel_constant", "spearman_range", "spearman_path",
                                    "resolution_m", "resolution_total_m", "resolution_noise",
                                    "resolution_slope_per_m", "resolution_sigma", "resolution_fit",
+                                   "resolution_block_px", "resolution_block_m", "resolution_block_fit",
                                    "n_realisations"]
     known = set(head) | set(metrics)
     maps = sorted(k for k in extra_keys if k.startswith("spearman_map_"))

@@ -266,3 +266,46 @@ def test_ranks_agree_with_scipy_including_ties():
     from validation.metrics import _rank
     assert np.allclose(_rank(x), rankdata(x))
     assert spearman(x, y) == pytest.approx(spearmanr(x, y).statistic, rel=1e-12)
+
+
+def test_block_mean_hand_computed_and_partial_blocks():
+    from validation.resolution import block_mean
+
+    x = np.arange(16.0).reshape(4, 4)
+    mask = np.ones((4, 4), bool)
+    mask[0, 0] = False
+    out, ok = block_mean(x, mask, block_px=2)
+    assert ok.all()
+    assert out[0, 0] == pytest.approx((1 + 4 + 5) / 3)          # the masked pixel is left out
+    assert out[1, 1] == pytest.approx((10 + 11 + 14 + 15) / 4)
+    _, ok = block_mean(x, mask, block_px=2, min_fraction=1.0)
+    assert not ok[0, 0] and ok[1, 1]
+    stack, _ = block_mean(np.stack([x, 2 * x]), mask, block_px=2)
+    assert stack.shape == (2, 2, 2) and stack[1, 1, 1] == pytest.approx(2 * 12.5)
+    trimmed, _ = block_mean(np.ones((5, 7)), np.ones((5, 7), bool), block_px=2)
+    assert trimmed.shape == (2, 3)
+    with pytest.raises(InputError, match="do not fit"):
+        block_mean(np.ones((3, 3)), np.ones((3, 3), bool), block_px=4)
+
+
+def test_blocks_average_down_independent_noise_but_not_correlated_noise():
+    from validation.resolution import block_mean
+
+    rng = np.random.default_rng(9)
+    shape = (96, 120)
+    r = np.repeat(np.repeat(rng.uniform(1, 6, (24, 30)), 4, 0), 4, 1)   # constant per 4 x 4 block
+    z = np.repeat(np.repeat(rng.uniform(5, 10, (24, 30)), 4, 0), 4, 1)
+    p = z * SEC_W + r
+    clean = 2.0 * r + 0.3 * z
+    mask = np.ones(shape, bool)
+    iid = clean[None] + rng.normal(0, 0.4, (6,) + shape)
+    per_block = np.repeat(np.repeat(rng.normal(0, 0.4, (6, 24, 30)), 4, 1), 4, 2)
+    corr = clean[None] + per_block
+    res = {}
+    for name, est in (("iid", iid), ("corr", corr)):
+        bs, bm = block_mean(est, mask, block_px=4)
+        bt = {k: block_mean(v, mask, block_px=4)[0] for k, v in (("r", r), ("z", z), ("p", p))}
+        res[name] = range_resolution(bs, range_m=bt["r"], path_m=bt["p"], depth_m=bt["z"],
+                                     mask=bm).resolution_m[0]
+    assert res["iid"] == pytest.approx(0.4 / 4 / 2.0, rel=0.1)        # sigma / sqrt(16) / slope
+    assert res["corr"] == pytest.approx(0.4 / 2.0, rel=0.1)           # no gain

@@ -240,6 +240,7 @@ name = "doubles"
 fast = true
 seed = 3
 noise_realisations = 2
+resolution_block_px = 4
 methods = ["truth-range", "reversed", "path", "fails-deep"]
 [grid]
 depth_m = [3.0, 8.0]
@@ -376,6 +377,9 @@ def test_metrics_match_what_the_doubles_were_built_to_give(doubles_run):
         # noise-only resolution: sigma = 5 % of range at unit slope
         assert r["resolution_noise"] == "realisations"
         assert 0.03 * r["true_range_min_m"] < r["resolution_m"] < 0.07 * r["true_range_max_m"]
+        # a 4 x 4 pixel object averages the independent noise down by about 4
+        assert r["resolution_block_px"] == 4
+        assert r["resolution_block_m"] == pytest.approx(r["resolution_m"] / 4, rel=0.35)
     for r in _rows(res, "path"):
         assert r["truth"] == "path" and r["rmse"] == pytest.approx(0.05, rel=0.15)
         assert r["spearman_map_red"] > 0.99 and r["spearman_map_green"] > 0.99

@@ -16,7 +16,20 @@ method), by an explicit criterion on a per-case metric:
 A NaN metric (no valid pixels, a constant map) fails. Cases at the same path are combined by
 ``aggregate``: ``median`` (default) or ``worst`` (the least favourable case).
 
-With the combined values at paths p_1 < ... < p_n and k the last passing index, **D_max is the
+Per-case metrics are noisy (a few hundred pixels, a few noise realisations), so a single lucky
+case at a long path would otherwise decide the answer. With ``fit = "isotonic"`` (default) the
+combined values are first replaced by their L1 isotonic regression on path: the closest
+sequence, in summed absolute deviation weighted by the number of cases, that never improves
+with path (non-increasing for ``spearman``, non-decreasing for the resolutions and AbsRel). It
+is computed by pool-adjacent-violators with block medians, which solves the L1 problem
+(N. Chakravarti, 'Isotonic median regression: a linear programming approach', Math. Oper. Res.
+14(2), 303-308 (1989), DOI 10.1287/moor.14.2.303); of two middle values the less favourable is
+taken, and being an order statistic it is unchanged by the log used for interpolation. This
+*assumes* that information can only be lost along the path, which is the physics (light only
+decays) but not guaranteed for a given estimator: ``n_fail_below`` counts the raw violations.
+``fit = "raw"`` uses the combined values as they are.
+
+With the (fitted) values at paths p_1 < ... < p_n and k the last passing index, **D_max is the
 smallest path beyond which the criterion fails**: it lies between p_k and p_(k+1) and is found
 by interpolating the metric to the threshold, linearly in the metric for ``spearman`` and
 ``abs_rel`` and linearly in its logarithm for the resolutions (which grow roughly
@@ -29,8 +42,8 @@ exponentially with path). The outcome is always stated, never a silent number:
 ``fails-everywhere``         even the shortest path fails: D_max < path_min_m
 ``no-data``                  no cases for the setting
 
-``n_fail_below`` counts failing paths below p_k: a non-zero value means the metric is not
-monotone in path (it recovered after failing), and D_max should be read with care.
+``n_fail_below`` counts *raw* combined values that fail at paths below the last raw pass: a
+non-zero value means the raw metric is not monotone in path (it recovered after failing).
 """
 
 from __future__ import annotations
@@ -76,6 +89,7 @@ CRITERIA = {
                          "AbsRel after alignment <= threshold"),
 }
 AGGREGATES = ("median", "worst")
+FITS = ("isotonic", "raw")
 OUTCOMES = ("crossed", "crossed-not-interpolable", "not-reached", "fails-everywhere", "no-data")
 
 
@@ -93,12 +107,13 @@ class DmaxResult:
     direction: str
     threshold: float
     aggregate: str
+    fit: str
     outcome: str
     d_max_m: float            # NaN unless outcome == "crossed"
     path_pass_m: float        # last passing path (NaN if none)
     path_fail_m: float        # first failing path after it (NaN if none)
-    metric_pass: float
-    metric_fail: float
+    metric_pass: float        # the (fitted) metric at path_pass_m
+    metric_fail: float        # the (fitted) metric at path_fail_m
     path_min_m: float
     path_max_m: float
     n_paths: int
@@ -110,7 +125,7 @@ class DmaxResult:
         op = ">=" if self.direction == "at_least" else "<="
         crit = f"{self.metric} {op} {self.threshold:g}"
         if self.outcome == "crossed":
-            return (f"D_max = {self.d_max_m:.2f} m ({crit} fails beyond it; bracket "
+            return (f"D_max = {self.d_max_m:.2f} m ({self.fit} fit; {crit} fails beyond it; bracket "
                     f"{self.path_pass_m:g}-{self.path_fail_m:g} m)")
         if self.outcome == "crossed-not-interpolable":
             return (f"D_max between {self.path_pass_m:g} and {self.path_fail_m:g} m ({crit}; the "
@@ -127,7 +142,7 @@ class DmaxResult:
 
 def _combine(paths: np.ndarray, values: np.ndarray, crit: Criterion, aggregate: str):
     key = np.round(paths, 9)
-    uniq = np.unique(key)
+    uniq, counts = np.unique(key, return_counts=True)
     out = np.empty(len(uniq))
     for i, u in enumerate(uniq):
         v = values[key == u]
@@ -138,7 +153,47 @@ def _combine(paths: np.ndarray, values: np.ndarray, crit: Criterion, aggregate: 
             out[i] = crit.worst if math.isnan(med) else med   # -inf and +inf in the middle
         else:
             out[i] = float(v.min() if crit.direction == "at_least" else v.max())
-    return uniq, out
+    return uniq, out, counts
+
+
+def _weighted_median(values: list, weights: list, *, prefer_low: bool) -> float:
+    """Weighted median; between two middle values, the low one if ``prefer_low`` else the high."""
+    order = sorted(range(len(values)), key=lambda i: values[i])
+    total = float(sum(weights))
+    cum = 0.0
+    for n, i in enumerate(order):
+        cum += weights[i]
+        if cum > total / 2:
+            return values[i]
+        if cum == total / 2:
+            return values[i] if prefer_low else values[order[n + 1]]
+    return values[order[-1]]  # pragma: no cover
+
+
+def isotonic_median(values, weights=None, *, increasing: bool) -> np.ndarray:
+    """L1 isotonic regression of ``values`` (in path order) by pool-adjacent-violators with
+    block medians (Chakravarti 1989). ``increasing``: non-decreasing fit, else non-increasing.
+    Of two middle values the less favourable is taken: the higher one for a non-decreasing fit
+    (a resolution), the lower one for a non-increasing fit (a correlation). Infinities are
+    allowed and stay order statistics."""
+    v = [float(x) for x in np.asarray(values, dtype=float).ravel()]
+    w = [1.0] * len(v) if weights is None else [float(x) for x in np.asarray(weights, float).ravel()]
+    if len(w) != len(v) or any(not (x > 0) for x in w):
+        raise InputError("isotonic weights must be positive, one per value")
+    if any(math.isnan(x) for x in v):
+        raise InputError("isotonic regression needs values without NaN")
+    blocks: list[list] = []          # [values, weights, fitted, count]
+    for x, wx in zip(v, w):
+        blocks.append([[x], [wx], x, 1])
+        while len(blocks) > 1 and ((blocks[-2][2] > blocks[-1][2]) if increasing
+                                   else (blocks[-2][2] < blocks[-1][2])):
+            b = blocks.pop()
+            a = blocks[-1]
+            a[0] += b[0]
+            a[1] += b[1]
+            a[3] += b[3]
+            a[2] = _weighted_median(a[0], a[1], prefer_low=not increasing)
+    return np.array([b[2] for b in blocks for _ in range(b[3])])
 
 
 def _interpolate(p0, v0, p1, v1, thr, how) -> float:
@@ -153,10 +208,11 @@ def _interpolate(p0, v0, p1, v1, thr, how) -> float:
 
 
 def d_max(path_m, values, *, criterion_name: str, threshold: float | None = None,
-          aggregate: str = "median") -> DmaxResult:
+          aggregate: str = "median", fit: str = "isotonic") -> DmaxResult:
     """D_max of one setting from per-case ``path_m`` and metric ``values`` (module docstring)."""
     crit = criterion(criterion_name)
     check_choice(aggregate, AGGREGATES, name="D_max aggregate")
+    check_choice(fit, FITS, name="D_max fit")
     thr = crit.default_threshold if threshold is None else float(threshold)
     if not math.isfinite(thr):
         raise InputError(f"D_max threshold for {crit.name} must be a finite number, not {threshold!r}")
@@ -169,30 +225,31 @@ def d_max(path_m, values, *, criterion_name: str, threshold: float | None = None
     if np.any(~np.isfinite(p)):
         raise InputError("paths must be finite numbers in m")
     base = dict(criterion=crit.name, metric=crit.metric, direction=crit.direction, threshold=thr,
-                aggregate=aggregate, n_cases=int(p.size))
+                aggregate=aggregate, fit=fit, n_cases=int(p.size))
     nan = float("nan")
     if p.size == 0:
         return DmaxResult(**base, outcome="no-data", d_max_m=nan, path_pass_m=nan, path_fail_m=nan,
                           metric_pass=nan, metric_fail=nan, path_min_m=nan, path_max_m=nan,
                           n_paths=0, n_fail_below=0)
-    paths, vals = _combine(p, v, crit, aggregate)
+    paths, raw, counts = _combine(p, v, crit, aggregate)
+    raw_ok = np.array([crit.passes(x, thr) for x in raw])
+    n_fail_below = int((~raw_ok[:int(np.flatnonzero(raw_ok)[-1])]).sum()) if raw_ok.any() else 0
+    vals = raw if fit == "raw" else isotonic_median(raw, counts, increasing=crit.direction == "at_most")
     ok = np.array([crit.passes(x, thr) for x in vals])
-    common = dict(base, path_min_m=float(paths[0]), path_max_m=float(paths[-1]), n_paths=len(paths))
+    common = dict(base, path_min_m=float(paths[0]), path_max_m=float(paths[-1]), n_paths=len(paths),
+                  n_fail_below=n_fail_below)
     if not ok.any():
         return DmaxResult(**common, outcome="fails-everywhere", d_max_m=nan, path_pass_m=nan,
-                          path_fail_m=float(paths[0]), metric_pass=nan, metric_fail=float(vals[0]),
-                          n_fail_below=0)
+                          path_fail_m=float(paths[0]), metric_pass=nan, metric_fail=float(vals[0]))
     k = int(np.flatnonzero(ok)[-1])
-    n_fail_below = int((~ok[:k]).sum())
     if k == len(paths) - 1:
         return DmaxResult(**common, outcome="not-reached", d_max_m=nan, path_pass_m=float(paths[k]),
-                          path_fail_m=nan, metric_pass=float(vals[k]), metric_fail=nan,
-                          n_fail_below=n_fail_below)
+                          path_fail_m=nan, metric_pass=float(vals[k]), metric_fail=nan)
     p0, v0, p1, v1 = float(paths[k]), float(vals[k]), float(paths[k + 1]), float(vals[k + 1])
     dm = _interpolate(p0, v0, p1, v1, thr, crit.interpolation) if math.isfinite(v1) else nan
     outcome = "crossed" if math.isfinite(dm) else "crossed-not-interpolable"
     return DmaxResult(**common, outcome=outcome, d_max_m=dm, path_pass_m=p0, path_fail_m=p1,
-                      metric_pass=v0, metric_fail=v1, n_fail_below=n_fail_below)
+                      metric_pass=v0, metric_fail=v1)
 
 
 def _as_float(x) -> float:
@@ -206,7 +263,7 @@ def _as_float(x) -> float:
 
 def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
                criteria: Sequence[tuple[str, float | None]], path_key: str = "path_m",
-               aggregate: str = "median") -> list[dict]:
+               aggregate: str = "median", fit: str = "isotonic") -> list[dict]:
     """D_max rows for every setting (distinct values of ``setting_keys``) and criterion.
 
     ``rows``: per-case results (mappings with ``path_key``, the setting keys and each
@@ -229,7 +286,7 @@ def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
         for name, thr in criteria:
             crit = CRITERIA[name]
             vals = [_as_float(r.get(crit.metric)) for r in group]
-            res = d_max(paths, vals, criterion_name=name, threshold=thr, aggregate=aggregate)
+            res = d_max(paths, vals, criterion_name=name, threshold=thr, aggregate=aggregate, fit=fit)
             out.append({**dict(zip(setting_keys, key)), **res.as_row(), "path_key": path_key})
     return out
 

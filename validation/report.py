@@ -171,7 +171,11 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
     h2("dmax")
     parts.append(f"<p>{html.escape(THESIS_CLAIM)} Criteria: "
                  + html.escape(", ".join(f"{k} (threshold {v:g})" for k, v in criteria.items()) or "see table")
-                 + f"; paths from column {html.escape(path_key)}.</p>")
+                 + f"; paths from column {html.escape(path_key)}; cases at one path combined by "
+                 f"{html.escape(str(info.get('dmax_aggregate', 'median')))}, then a "
+                 f"{html.escape(str(info.get('dmax_fit', 'isotonic')))} fit in path (isotonic: the "
+                 "metric is not allowed to improve with path; n_fail_below counts raw violations)."
+                 "</p>")
     if dmax_rows:
         parts.append(_table(dmax_rows, [*setting, "method", "criterion", "threshold", "outcome", "d_max_m",
                                         "path_pass_m", "path_fail_m", "n_fail_below", "note"]))

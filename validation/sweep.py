@@ -70,7 +70,7 @@ CASE_KEYS = ("depth_m", "range_m", "pitch_deg", "fov_deg", "width", "height", "c
              "sun_enabled", "sky_enabled", "sky_radiance_560_w_m2_sr_nm", "filter", "camera", "isp")
 WATER_KEYS = ("type", "source", "chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
               "particle_scattering_550_per_m", "particle_scattering_exponent")
-DMAX_KEYS = ("criteria", "setting", "path", "aggregate")
+DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit")
 CRITERION_KEYS = ("name", "threshold")
 REPORT_KEYS = ("enabled", "samples", "max_samples")
 RELATIVE_TRUTHS = ("range", "path")
@@ -138,6 +138,7 @@ class SweepSpec:
     dmax_setting: tuple
     dmax_path: str
     dmax_aggregate: str
+    dmax_fit: str
     report_enabled: bool
     report_samples: tuple
     report_max_samples: int
@@ -255,6 +256,7 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
         setting = tuple(setting)
     dpath = check_choice(dm.get("path", "path_m"), ("path_m", "true_path_median_m"), name="[dmax] path")
     agg = check_choice(dm.get("aggregate", "median"), dmax_mod.AGGREGATES, name="[dmax] aggregate")
+    dfit = check_choice(dm.get("fit", "isotonic"), dmax_mod.FITS, name="[dmax] fit")
 
     rep = _expect(raw.get("report", {}), dict, "[report]")
     _unknown(rep, REPORT_KEYS, "[report]")
@@ -274,7 +276,7 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                      relative_truth=rel, align=align, estimator_input=est_in,
                      min_valid_pixels=min_valid, grid=grid, case=case, waters=waters, isp=isp,
                      estimator_options=est_opts, dmax_criteria=criteria, dmax_setting=setting,
-                     dmax_path=dpath, dmax_aggregate=agg, report_enabled=rep_enabled,
+                     dmax_path=dpath, dmax_aggregate=agg, dmax_fit=dfit, report_enabled=rep_enabled,
                      report_samples=tuple(samples), report_max_samples=max_samples, raw=raw)
     expand(spec)       # every case checked before anything runs
     return spec
@@ -731,6 +733,7 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         "spec": spec.raw, "n_cases": len(cases), "methods": list(methods), "backend": backend.name,
         "runner": runner.name, "grid_axes": list(spec.grid), "dmax_setting": list(spec.dmax_setting),
         "dmax_criteria": [list(c) for c in spec.dmax_criteria], "dmax_path": spec.dmax_path,
+        "dmax_fit": spec.dmax_fit, "dmax_aggregate": spec.dmax_aggregate,
         "relative_truth": spec.relative_truth, "noise_realisations": spec.noise_realisations})
     samples = _choose_samples(spec, cases)
     done: dict[str, list] = {}
@@ -775,7 +778,8 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         all_rows = [r for c in cases if c.case_id in done for r in done[c.case_id]]
         results_csv = atomic_write_csv(out / "results.csv", all_rows, result_columns(all_rows))
     dmax_rows = dmax_mod.dmax_table(all_rows, setting_keys=spec.dmax_setting, criteria=spec.dmax_criteria,
-                                    path_key=spec.dmax_path, aggregate=spec.dmax_aggregate) if all_rows else []
+                                    path_key=spec.dmax_path, aggregate=spec.dmax_aggregate,
+                                    fit=spec.dmax_fit) if all_rows else []
     dmax_csv = dmax_mod.write_dmax_csv(out / "dmax.csv", dmax_rows, setting_keys=spec.dmax_setting)
     report_html = None
     if (spec.report_enabled if report is None else report) and all_rows:

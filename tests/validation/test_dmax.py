@@ -55,8 +55,41 @@ def test_nan_fails_and_blocks_interpolation():
 
 
 def test_non_monotone_metric_is_flagged():
-    r = d_max([3, 6, 9, 12], [0.9, 0.3, 0.7, 0.1], criterion_name="spearman", threshold=0.5)
-    assert r.outcome == "crossed" and r.n_fail_below == 1 and r.path_pass_m == 9.0
+    raw = d_max([3, 6, 9, 12], [0.9, 0.3, 0.7, 0.1], criterion_name="spearman", threshold=0.5,
+                fit="raw")
+    assert raw.outcome == "crossed" and raw.n_fail_below == 1 and raw.path_pass_m == 9.0
+    # the isotonic fit pools (0.3, 0.7) to the less favourable 0.3: the loss at 6 m stands
+    iso = d_max([3, 6, 9, 12], [0.9, 0.3, 0.7, 0.1], criterion_name="spearman", threshold=0.5)
+    assert iso.fit == "isotonic" and iso.n_fail_below == 1
+    assert (iso.path_pass_m, iso.path_fail_m) == (3.0, 6.0)
+    assert iso.d_max_m == pytest.approx(3 + 3 * (0.5 - 0.9) / (0.3 - 0.9))
+
+
+def test_isotonic_median_hand_computed():
+    from validation.dmax import isotonic_median
+
+    # non-increasing: (0.6, 0.7) pool to 0.6, then (0.3, 0.55) pool to 0.3
+    fit = isotonic_median([0.9, 0.6, 0.7, 0.3, 0.55], increasing=False)
+    assert np.allclose(fit, [0.9, 0.6, 0.6, 0.3, 0.3])
+    # non-decreasing, with weights: (5, 1 x3) pool to the weighted median 1, then (1, 1, 4) stays
+    fit = isotonic_median([2.0, 5.0, 1.0, 4.0], [1, 1, 3, 1], increasing=True)
+    assert np.allclose(fit, [1.0, 1.0, 1.0, 4.0])
+    # infinities are order statistics, and of the pooled (inf, 0.2) the less favourable (for a
+    # resolution: the larger) is kept; an already monotone sequence is left alone
+    assert np.array_equal(isotonic_median([0.1, np.inf, 0.2], increasing=True), [0.1, np.inf, np.inf])
+    assert np.array_equal(isotonic_median([3.0, 2.0, 1.0], increasing=False), [3.0, 2.0, 1.0])
+    with pytest.raises(InputError, match="NaN"):
+        isotonic_median([1.0, np.nan], increasing=True)
+
+
+def test_a_lucky_case_at_a_long_path_does_not_decide_d_max():
+    paths = [3, 6, 9, 12, 15, 18]
+    vals = [0.9, 0.8, 0.6, 0.3, 0.2, 0.55]          # 18 m passes by chance
+    raw = d_max(paths, vals, criterion_name="spearman", threshold=0.5, fit="raw")
+    assert raw.outcome == "not-reached"
+    iso = d_max(paths, vals, criterion_name="spearman", threshold=0.5)
+    assert iso.outcome == "crossed" and iso.d_max_m == pytest.approx(9 + 3 * (0.1 / 0.3))
+    assert iso.n_fail_below == 2
 
 
 def test_cases_at_the_same_path_are_combined_by_median_or_worst():
@@ -96,6 +129,7 @@ def test_dmax_table_groups_settings_and_writes_the_threshold(tmp_path):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(criterion_name="spearmann"), "did you mean 'spearman'"),
     (dict(criterion_name="spearman", aggregate="mean"), "aggregate"),
+    (dict(criterion_name="spearman", fit="loess"), "D_max fit"),
     (dict(criterion_name="resolution", threshold=0.0), "> 0 m"),
     (dict(criterion_name="spearman", threshold=float("nan")), "finite"),
 ])

@@ -33,7 +33,13 @@ Noise sigma_E comes from one of two sources (``noise``):
 ``"auto"``          ``realisations`` when K >= 2, else ``residual``.
 
 The slope b is the least-squares coefficient of r in the fit of the mean map (over realisations)
-against [1, r, z] over the bin's pixels. When depth is not given the fit is against [1, r] and b
+against [1, r, z] over the bin's pixels. With ``groups`` (a material or object label per pixel)
+the single intercept is replaced by one per group, E = e_g + b r + c z, so that b is the
+response to moving *the same surface* by dr: an estimator whose output depends on colour
+(every wide-band colour-shift estimator does) would otherwise have that colour dependence,
+correlated with range by the scene's layout, leak into b. For block maps, pass the group
+*fractions* of each block (H x W x G, from :func:`block_mean` of the one-hot labels): the block
+mean of E is then sum_g f_g e_g + b r + c z exactly. When depth is not given the fit is against [1, r] and b
 then includes whatever depth variation correlates with range. If r and z are nearly collinear in
 a bin (|corr| above ``max_collinearity``; typical of a narrow path bin, where r + z / cos = P
 holds almost exactly) the two effects cannot be separated and the bin reports NaN with
@@ -50,6 +56,7 @@ from sim.errors import InputError, check_choice
 
 NOISE_MODES = ("auto", "realisations", "residual")
 FITS = ("range+depth", "range", "collinear", "too-few-pixels", "no-range-spread")
+#: with groups, the fits are reported with a "+groups" suffix, e.g. "range+depth+groups"
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,14 +91,23 @@ def _as_stack(estimates) -> np.ndarray:
     return e
 
 
-def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
+def one_hot(labels, mask=None) -> np.ndarray:
+    """(H x W) integer labels to (H x W x G) indicators of the labels present (under ``mask``)."""
+    lab = np.asarray(labels)
+    m = np.ones(lab.shape, bool) if mask is None else np.asarray(mask, bool)
+    values = np.unique(lab[m])
+    return (lab[..., None] == values[None, None, :]).astype(np.float64)
+
+
+def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None, groups=None,
                      noise: str = "auto", path_edges_m=None, min_pixels: int = 20,
                      max_collinearity: float = 0.995) -> ResolutionCurve:
     """Range resolution (module docstring) of ``estimates`` binned by true path.
 
     ``estimates``: one map (H x W) or K realisations stacked (K x H x W) of the same scene.
     ``range_m``, ``path_m``, ``depth_m`` (optional): the true maps (H x W), m. ``mask``: pixels
-    to use (default all); pixels non-finite in any realisation are dropped. ``path_edges_m``:
+    to use (default all); pixels non-finite in any realisation are dropped. ``groups``: integer
+    labels (H x W) or group fractions (H x W x G) for per-group intercepts. ``path_edges_m``:
     increasing bin edges in m (default one bin over all pixels). Inputs are not modified.
     """
     check_choice(noise, NOISE_MODES, name="noise source")
@@ -107,6 +123,15 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
     z = None if depth_m is None else np.asarray(depth_m, dtype=np.float64)
     if z is not None and z.shape != shape:
         raise InputError(f"depth_m has shape {z.shape}, range_m has {shape}")
+    gf = None
+    if groups is not None:
+        g = np.asarray(groups)
+        if g.shape == shape:
+            gf = one_hot(g, mask)
+        elif g.ndim == 3 and g.shape[:2] == shape:
+            gf = np.asarray(g, dtype=np.float64)
+        else:
+            raise InputError(f"groups must be labels {shape} or fractions {shape} x G, not {g.shape}")
     k = e.shape[0]
     mode = ("realisations" if k >= 2 else "residual") if noise == "auto" else noise
     if mode == "realisations" and k < 2:
@@ -120,6 +145,8 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
     if int(min_pixels) < 4:
         raise InputError("min_pixels must be at least 4")
     truth_ok = np.isfinite(r) & np.isfinite(p) & (np.isfinite(z) if z is not None else True)
+    if gf is not None:
+        truth_ok &= np.all(np.isfinite(gf), axis=-1)
     use = m & truth_ok & np.all(np.isfinite(e), axis=0)
     if path_edges_m is None:
         if not use.any():
@@ -148,7 +175,11 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
         if np.ptp(rr) <= 1e-9 * max(1.0, float(np.abs(rr).max())):
             fits.append("no-range-spread")
             continue
-        cols = [np.ones(n), rr]
+        if gf is None:
+            cols = [np.ones(n), rr]
+        else:
+            gsel = gf[sel]
+            cols = [gsel[:, j] for j in range(gsel.shape[1]) if np.any(gsel[:, j] > 0)] + [rr]
         fit = "range"
         if z is not None:
             zz = z[sel]
@@ -160,8 +191,14 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None,
                 cols.append(zz)
                 fit = "range+depth"
         x = np.stack(cols, axis=1)
+        if np.linalg.matrix_rank(x) < x.shape[1] or n <= x.shape[1]:
+            fits.append("collinear")
+            continue
         coef, *_ = np.linalg.lstsq(x, mean_map[sel], rcond=None)
-        slope = float(coef[1])
+        i_r = len(cols) - (2 if fit == "range+depth" else 1)
+        slope = float(coef[i_r])
+        if gf is not None:
+            fit += "+groups"
         if mode == "realisations":
             sigma = float(np.sqrt(np.mean(e[:, sel].var(axis=0, ddof=1))))
         else:

@@ -14,7 +14,8 @@ wired in yet), then every method runs through ``estimator.estimate`` and is judg
 
 Metrics are those of :mod:`validation.metrics` on the first noise realisation; with
 ``noise_realisations >= 2`` the range resolution (:mod:`validation.resolution`) uses the
-pixel-wise spread over realisations. ``spearman_range`` and ``spearman_path`` report the rank
+pixel-wise spread over realisations, with one intercept per material of the ground truth (the
+slope of the estimate for the same surface moved in range). ``spearman_range`` and ``spearman_path`` report the rank
 correlation with both truths, so that 'measures path, not range' is told apart from 'measures
 nothing'.
 
@@ -56,7 +57,7 @@ from . import dmax as dmax_mod
 from .metrics import METRIC_KEYS, compute, spearman
 from .report_io import (atomic_write_bytes, atomic_write_csv, atomic_write_json, read_json,
                         restore_value)
-from .resolution import block_mean, range_resolution
+from .resolution import block_mean, one_hot, range_resolution
 
 # --- the spec ----------------------------------------------------------------------------------
 
@@ -575,8 +576,9 @@ def _resolution(spec: SweepSpec, data: CaseData, results, truth_valid) -> dict:
         out["resolution_fit"] = out["resolution_block_fit"] = "too-few-pixels"
         return out
     truth = {k: np.asarray(data.truth[k], float) for k in ("range", "path", "depth")}
+    labels = next((np.asarray(data.truth[k]) for k in ("material", "object_id") if k in data.truth), None)
     kw = dict(range_m=truth["range"], path_m=truth["path"], depth_m=truth["depth"], mask=mask,
-              min_pixels=max(4, spec.min_valid_pixels))
+              groups=labels, min_pixels=max(4, spec.min_valid_pixels))
     try:
         total = range_resolution(stack[0], noise="residual", **kw)
         main = range_resolution(stack, noise="auto", **kw) if len(results) >= 2 else total
@@ -591,8 +593,13 @@ def _resolution(spec: SweepSpec, data: CaseData, results, truth_valid) -> dict:
         try:
             bs, bm = block_mean(stack, mask, block_px=b)
             bt = {k: block_mean(v, mask, block_px=b)[0] for k, v in truth.items()}
+            frac = None
+            if labels is not None:
+                frac = np.moveaxis(block_mean(np.moveaxis(one_hot(labels, mask), -1, 0), mask,
+                                              block_px=b)[0], 0, -1)
             blk = range_resolution(bs if len(results) >= 2 else bs[0], range_m=bt["range"],
-                                   path_m=bt["path"], depth_m=bt["depth"], mask=bm, min_pixels=8)
+                                   path_m=bt["path"], depth_m=bt["depth"], mask=bm, groups=frac,
+                                   min_pixels=8)
             out.update(resolution_block_m=float(blk.resolution_m[0]), resolution_block_fit=blk.fit[0])
         except InputError as exc:
             out["resolution_block_fit"] = f"error: {exc}"

@@ -309,3 +309,30 @@ def test_blocks_average_down_independent_noise_but_not_correlated_noise():
                                      mask=bm).resolution_m[0]
     assert res["iid"] == pytest.approx(0.4 / 4 / 2.0, rel=0.1)        # sigma / sqrt(16) / slope
     assert res["corr"] == pytest.approx(0.4 / 2.0, rel=0.1)           # no gain
+
+
+def test_group_intercepts_stop_colour_leaking_into_the_slope():
+    from validation.resolution import block_mean, one_hot
+
+    rng = np.random.default_rng(12)
+    shape = (64, 80)
+    r, z, p = _scene(shape, seed=4)
+    # "coral" (group 1) is where the range is short and reads 3 units higher: colour, not range
+    groups = (r < 2.5).astype(int)
+    clean = 1.0 * r + 0.2 * z + 3.0 * groups
+    est = clean[None] + rng.normal(0, 0.1, (4,) + shape)
+    naive = range_resolution(est, range_m=r, path_m=p, depth_m=z)
+    fixed = range_resolution(est, range_m=r, path_m=p, depth_m=z, groups=groups)
+    assert fixed.fit == ("range+depth+groups",)
+    assert fixed.slope_per_m[0] == pytest.approx(1.0, rel=0.01)
+    assert abs(naive.slope_per_m[0] - 1.0) > 0.3                       # biased without groups
+    assert fixed.resolution_m[0] == pytest.approx(0.1, rel=0.05)
+    # on 4 x 4 blocks, with the groups' fractions per block
+    mask = np.ones(shape, bool)
+    bs, bm = block_mean(est, mask, block_px=4)
+    frac, _ = block_mean(np.moveaxis(one_hot(groups), -1, 0), mask, block_px=4)
+    bt = {k: block_mean(v, mask, block_px=4)[0] for k, v in (("r", r), ("z", z), ("p", p))}
+    blk = range_resolution(bs, range_m=bt["r"], path_m=bt["p"], depth_m=bt["z"], mask=bm,
+                           groups=np.moveaxis(frac, 0, -1))
+    assert blk.slope_per_m[0] == pytest.approx(1.0, rel=0.05)
+    assert blk.resolution_m[0] == pytest.approx(0.1 / 4, rel=0.1)

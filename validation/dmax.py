@@ -7,6 +7,8 @@ method), by an explicit criterion on a per-case metric:
 
 ``spearman``    the case passes while Spearman's rho of the (sense-corrected) estimate with the
                 true distance is >= threshold (default 0.5)
+``spearman_within``  the same for the rank correlation within each material (colour held
+                fixed; the sweep's ``spearman_within`` column)
 ``resolution``  the case passes while the 1-sigma range resolution (:mod:`validation.resolution`)
                 is <= threshold m (default 0.5 m)
 ``resolution_block``  the same for the resolution of a b x b pixel object (the sweep's
@@ -81,6 +83,8 @@ class Criterion:
 CRITERIA = {
     "spearman": Criterion("spearman", "spearman", "at_least", 0.5, "linear",
                           "Spearman rank correlation with true distance >= threshold"),
+    "spearman_within": Criterion("spearman_within", "spearman_within", "at_least", 0.5, "linear",
+                                 "Spearman within each material (colour held fixed) >= threshold"),
     "resolution": Criterion("resolution", "resolution_m", "at_most", 0.5, "log",
                             "1-sigma range resolution <= threshold m"),
     "resolution_block": Criterion("resolution_block", "resolution_block_m", "at_most", 0.5, "log",

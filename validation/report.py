@@ -39,10 +39,10 @@ SECTIONS = (("summary", "Summary"), ("sign-check", "Sign check: does any method 
 NUMERIC_COLUMNS = {"depth_m", "range_m", "path_m", "true_path_median_m", "true_range_median_m",
                    "true_range_min_m", "true_range_max_m", "abs_rel", "sq_rel", "rmse", "rmse_log",
                    "delta1", "delta2", "delta3", "spearman", "pearson", "valid_fraction", "scale",
-                   "shift", "n_valid", "coverage", "abs_rel_constant", "spearman_range",
-                   "spearman_path", "resolution_m", "resolution_total_m", "resolution_slope_per_m",
-                   "resolution_sigma", "resolution_block_m", "d_max_m", "path_pass_m", "path_fail_m", "metric_pass",
-                   "metric_fail", "threshold", "path_min_m", "path_max_m", "case_index"}
+                   "shift", "n_valid", "coverage", "abs_rel_constant", "spearman_within",
+                   "spearman_range", "spearman_path", "resolution_m", "resolution_total_m",
+                   "resolution_slope_per_m", "resolution_sigma", "resolution_block_m", "d_max_m", "path_pass_m", "path_fail_m",
+                   "metric_pass", "metric_fail", "threshold", "path_min_m", "path_max_m", "case_index"}
 
 THESIS_CLAIM = ("The thesis (Jones 2017, ch. IV) places the local limit D_max,l between 10.3 and "
                 "13.3 m of total path (depth + range) for clear Oahu water and an 8-bit GoPro; "
@@ -109,9 +109,11 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
     dmax_rows = [_convert(r) for r in read_csv(d / "dmax.csv")] if (d / "dmax.csv").exists() else []
     sample_paths = sorted((d / "samples").glob("*.npz")) if samples is None else [Path(p) for p in samples]
     loaded = [rf.load_sample(p) for p in sample_paths]
-    loaded.sort(key=lambda s: s.values.get("water", ""))
+    order = {r["case_id"]: r["case_index"] for r in rows}
+    loaded.sort(key=lambda s: order.get(s.case_id, math.inf))
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    axes = info.get("grid_axes") or [k for k in ("water", "isp", "filter", "camera") if k in (rows[0] if rows else {})]
+    axes = info.get("grid_axes") or [k for k in ("water", "isp", "filter", "camera")
+                                     if k in (rows[0] if rows else {})]
     setting = [k for k in (info.get("dmax_setting") or axes + ["method"]) if k != "method"]
     panel_keys = [k for k in setting if k != "water"]
     criteria = {c[0]: c[1] for c in info.get("dmax_criteria", [])}
@@ -220,6 +222,11 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
                                          criterion="resolution", panel_keys=panel_keys, log=True,
                                          path_key=path_key, threshold=criteria.get("resolution")),
                           f"{m} resolution vs path"))
+        if "spearman_within" in criteria:
+            parts.append(_img(rf.path_figure(rows, dmax_rows, method=m, metric="spearman_within",
+                                             criterion="spearman_within", panel_keys=panel_keys,
+                                             path_key=path_key, threshold=criteria.get("spearman_within")),
+                              f"{m} within-material spearman vs path"))
         if "resolution_block" in criteria:
             parts.append(_img(rf.path_figure(rows, dmax_rows, method=m, metric="resolution_block_m",
                                              criterion="resolution_block", panel_keys=panel_keys, log=True,
@@ -254,6 +261,7 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
                         "without metrics": sum(1 for r in g if r.get("status") != "ok"),
                         "median spearman": _median([r.get("spearman") for r in g]),
                         "median spearman_path": _median([r.get("spearman_path") for r in g]),
+                        "median spearman_within": _median([r.get("spearman_within") for r in g]),
                         "median abs_rel": _median([r.get("abs_rel") for r in g]),
                         "median abs_rel_constant": _median([r.get("abs_rel_constant") for r in g]),
                         "median resolution_m": _median([r.get("resolution_m") for r in g])})

@@ -15,9 +15,9 @@ wired in yet), then every method runs through ``estimator.estimate`` and is judg
 Metrics are those of :mod:`validation.metrics` on the first noise realisation; with
 ``noise_realisations >= 2`` the range resolution (:mod:`validation.resolution`) uses the
 pixel-wise spread over realisations, with one intercept per material of the ground truth (the
-slope of the estimate for the same surface moved in range). ``spearman_range`` and ``spearman_path`` report the rank
-correlation with both truths, so that 'measures path, not range' is told apart from 'measures
-nothing'.
+slope of the estimate for the same surface moved in range). ``spearman_range`` and
+``spearman_path`` report the rank correlation with both truths, so that 'measures path, not
+range' is told apart from 'measures nothing'.
 
 Output in DIR:
 
@@ -497,8 +497,27 @@ NAN = float("nan")
 def _nan_row(n_valid: int, status: str) -> dict:
     row = {k: NAN for k in METRIC_KEYS}
     row.update(scale=NAN, shift=NAN, n_valid=int(n_valid), n_truth_nonpositive=0, n_pred_nonpositive=0,
-               abs_rel_constant=NAN, spearman_range=NAN, spearman_path=NAN, status=status)
+               abs_rel_constant=NAN, spearman_within=NAN, spearman_range=NAN, spearman_path=NAN,
+               status=status)
     return row
+
+
+def _spearman_within(ps: np.ndarray, g: np.ndarray, truth: dict, mask: np.ndarray, min_n: int) -> float:
+    """Spearman within each material (the truth's ``material``, else ``object_id``), averaged
+    with weights n_g: does the map rank distance *on one surface*, colour held fixed?"""
+    key = next((k for k in ("material", "object_id") if k in truth), None)
+    if key is None:
+        return NAN
+    labels = np.asarray(truth[key])[mask]
+    total, weight = 0.0, 0
+    for lab in np.unique(labels):
+        sel = labels == lab
+        if sel.sum() >= min_n:
+            rho = spearman(ps[sel], g[sel])
+            if math.isfinite(rho):
+                total += rho * sel.sum()
+                weight += int(sel.sum())
+    return total / weight if weight else NAN
 
 
 def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
@@ -543,11 +562,14 @@ def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
         else:
             row.update({k: m[k] for k in (*METRIC_KEYS, "scale", "shift", "n_valid",
                                           "n_truth_nonpositive", "n_pred_nonpositive")})
-            row["abs_rel_constant"] = float(np.mean(np.abs(g[mask] - g[mask].mean()) / g[mask])) \
-                if np.all(g[mask] > 0) else NAN
+            gm = g[mask]
+            row["abs_rel_constant"] = (float(np.mean(np.abs(gm - gm.mean()) / gm))
+                                       if np.all(gm > 0) else NAN)
             ps = res0.sense * pred[mask]
             row["spearman_range"] = spearman(ps, np.asarray(data.truth["range"], float)[mask])
             row["spearman_path"] = spearman(ps, np.asarray(data.truth["path"], float)[mask])
+            row["spearman_within"] = _spearman_within(ps, g[mask], data.truth, mask,
+                                                      spec.min_valid_pixels)
             for name, mp in res0.maps.items():
                 if _is_distance_map(name):
                     mp = np.asarray(mp, float)
@@ -646,7 +668,8 @@ def result_columns(rows) -> list[str]:
                 extra_keys.append(k)
     head = list(FIXED_COLUMNS) + list(CASE_KEYS) + ["path_m"]
     metrics = list(METRIC_KEYS) + ["scale", "shift", "n_valid", "n_truth_nonpositive",
-                                   "n_pred_nonpositive", "coverage", "abs_rel_constant", "spearman_range", "spearman_path",
+                                   "n_pred_nonpositive", "coverage", "abs_rel_constant",
+                                   "spearman_within", "spearman_range", "spearman_path",
                                    "resolution_m", "resolution_total_m", "resolution_noise",
                                    "resolution_slope_per_m", "resolution_sigma", "resolution_fit",
                                    "resolution_block_px", "resolution_block_m", "resolution_block_fit",
@@ -710,7 +733,8 @@ def _load_case_file(path: Path, case: Case):
         doc = read_json(path)
     except (OSError, ValueError):
         return None
-    if not isinstance(doc, dict) or doc.get("case_id") != case.case_id or not isinstance(doc.get("rows"), list):
+    if not isinstance(doc, dict) or doc.get("case_id") != case.case_id \
+            or not isinstance(doc.get("rows"), list):
         return None
     return [{k: restore_value(v) for k, v in r.items()} for r in doc["rows"]]
 
@@ -733,6 +757,8 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     methods = spec.methods or backend.methods
     for m in methods:
         check_choice(m, backend.methods, name="estimator method")
+    for m in spec.estimator_options:
+        check_choice(m, methods, name="method of an [estimator.METHOD] table")
     cases = expand(spec)
     (out / "cases").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "sweep.json", {

@@ -215,6 +215,13 @@ def double_estimate(method, unfiltered, filtered, *, meta=None, noise=0.05, fail
     raise AssertionError(method)
 
 
+def colour_double(method, unfiltered, filtered, *, meta=None):
+    """Range plus a large offset per material: ranks colour first, distance within a colour."""
+    t = truth_from_meta(meta)
+    est = np.where(t["valid"], t["range"] + 10.0 * t["material"], np.nan)
+    return DoubleResult({"rel": est}, "rel", 1, t["valid"].copy(), "relative")
+
+
 DOUBLES = sw.EstimatorBackend(double_estimate, ("truth-range", "reversed", "path", "fails-deep"),
                               "test doubles")
 
@@ -471,6 +478,16 @@ def test_progress_bar_unless_quiet(tmp_path, capsys):
     assert "doubles" in err and "1/1" in err
     sw.run_sweep(path, tmp_path / "quiet", quiet=True, estimate=DOUBLES)
     assert capsys.readouterr().err == ""
+
+
+def test_spearman_within_holds_colour_fixed(tmp_path):
+    text = SPEC_TEXT.replace('methods = ["truth-range", "reversed", "path", "fails-deep"]',
+                             'methods = ["colour"]')
+    backend = sw.EstimatorBackend(colour_double, ("colour",), "test doubles")
+    res = sw.run_sweep(_spec(tmp_path, text), tmp_path / "colour", quiet=True, estimate=backend)
+    for r in res.rows:
+        assert r["spearman_within"] == pytest.approx(1.0)
+        assert r["spearman"] < 0.9            # across materials the offsets scramble the ranking
 
 
 # --- the committed specs ---------------------------------------------------------------------

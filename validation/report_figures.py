@@ -133,16 +133,18 @@ def maps_figure(s: Sample) -> bytes:
 
 
 def _mesh(ax, z: np.ndarray, valid, title: str):
+    """Height = value, clipped to its 1st-99th percentile (the thesis likewise set outlying
+    pixels to a nominal value); invalid pixels at the lowest value."""
     h, w = z.shape
     zz = np.where(np.asarray(valid, bool) & np.isfinite(z), z, np.nan)
     if np.all(np.isnan(zz)):
         ax.set_title(title + " (no valid pixels)", fontsize=8)
         return
-    fill = np.nanmin(zz)
-    zz = np.where(np.isnan(zz), fill, zz)
+    lo, hi = np.nanpercentile(zz, [1, 99])
+    zz = np.clip(np.where(np.isnan(zz), lo, zz), lo, hi)
     x, y = np.meshgrid(np.arange(w), np.arange(h)[::-1])
-    ax.plot_surface(x, y, zz, cmap="viridis", linewidth=0.2, edgecolor="k", antialiased=False,
-                    rstride=max(1, h // 36), cstride=max(1, w // 64))
+    ax.plot_surface(x, y, zz, cmap="viridis", linewidth=0.1, edgecolor=(0, 0, 0, 0.3),
+                    antialiased=False, rstride=max(1, math.ceil(h / 30)), cstride=max(1, math.ceil(w / 50)))
     ax.set_title(title, fontsize=8)
     ax.view_init(elev=35, azim=-70)
     ax.set_xticks([])
@@ -274,6 +276,9 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
                     dm = _num(d["d_max_m"])
                     if math.isfinite(dm):
                         a.axvline(dm, color=c, ls="--", lw=1)
+        if log and not any(_num(r[metric]) > 0 for r in rows if _setting_label(r, panel_keys) == pl):
+            a.text(0.5, 0.5, f"no positive {metric}\n(0 = no noise)", transform=a.transAxes,
+                   ha="center", va="center", fontsize=8)
         if threshold is not None:
             a.axhline(threshold, color="k", ls=":", lw=1)
         a.axvspan(10.3, 13.3, color="0.85", zorder=0, label="thesis D_max,l 10.3-13.3 m")

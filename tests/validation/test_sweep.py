@@ -522,6 +522,30 @@ def _estimator_available() -> bool:
         return False
 
 
+@pytest.mark.skipif(_estimator_available(), reason="the estimator is merged: nothing is missing")
+def test_a_missing_estimator_is_one_clear_error(tmp_path):
+    with pytest.raises(InputError, match="estimator.estimate is not available"):
+        sw.run_sweep(_spec(tmp_path), tmp_path / "none", quiet=True)
+
+
+@pytest.mark.parametrize("broken, match", [
+    (dict(primary="nope"), "primary map 'nope' is not among"),
+    (dict(quantity="depth"), "quantity 'depth'"),
+    (dict(sense=0), "sense must be"),
+    (dict(valid=np.ones((2, 2), bool)), "valid has shape"),
+])
+def test_a_result_that_breaks_the_interface_stops_the_sweep(tmp_path, broken, match):
+    def estimate(method, u, f, *, meta=None):
+        good = double_estimate("reversed", u, f, meta=meta)
+        return replace(good, **broken)
+
+    backend = sw.EstimatorBackend(estimate, ("reversed",), "test doubles")
+    text = SPEC_TEXT.replace('methods = ["truth-range", "reversed", "path", "fails-deep"]',
+                             'methods = ["reversed"]')
+    with pytest.raises(InputError, match=match):
+        sw.run_sweep(_spec(tmp_path, text), tmp_path / "broken", quiet=True, estimate=backend)
+
+
 @pytest.mark.skipif(not _estimator_available(),
                     reason="estimator.estimate is not importable yet: the estimator branch is not merged")
 def test_end_to_end_with_the_real_estimator(tmp_path):

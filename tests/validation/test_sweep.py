@@ -222,6 +222,30 @@ def colour_double(method, unfiltered, filtered, *, meta=None):
     return DoubleResult({"rel": est}, "rel", 1, t["valid"].copy(), "relative")
 
 
+APPENDIX_PHI_PER_M = {"red": 0.00689, "green": 0.00689, "blue": 0.00331}
+
+
+def thesis_standin(method, unfiltered, filtered, *, meta=None):
+    """TEST DOUBLE of the thesis's eq. 3.2 as its appendix computes it per channel,
+    d = -(1/phi) ln(U / F) on the 8-bit (or n-bit) values, phi as in the appendix; valid where
+    both red values are > 0; rgb = red + green + blue; larger = nearer. Not the estimator
+    package: it stands in for it until that is merged (used for the D_max numbers reported
+    with this branch: run_sweep(..., estimate=THESIS_STANDIN))."""
+    top = 2 ** meta["images"]["unfiltered"]["bit_depth"] - 1
+    u = np.asarray(unfiltered, float) / top
+    f = np.asarray(filtered, float) / top
+    maps = {}
+    for k, ch in enumerate(("red", "green", "blue")):
+        ok = (u[..., k] > 0) & (f[..., k] > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            maps[ch] = np.where(ok, -np.log(u[..., k] / f[..., k]) / APPENDIX_PHI_PER_M[ch], np.nan)
+    maps["rgb"] = maps["red"] + maps["green"] + maps["blue"]
+    valid = (u[..., 0] > 0) & (f[..., 0] > 0)
+    return DoubleResult(maps, "red", -1, valid, "relative")
+
+
+THESIS_STANDIN = sw.EstimatorBackend(thesis_standin, ("thesis",), "thesis eq. 3.2 stand-in (test double)")
+
 DOUBLES = sw.EstimatorBackend(double_estimate, ("truth-range", "reversed", "path", "fails-deep"),
                               "test doubles")
 
@@ -512,6 +536,20 @@ def test_smoke_sweep_with_doubles_on_the_committed_spec(tmp_path):
     res = sw.run_sweep(SMOKE, tmp_path / "smoke", quiet=True, estimate=backend, report=False)
     assert res.n_cases == 8 and len(res.rows) == 16 and res.n_errors == 0
     assert len(list((tmp_path / "smoke" / "samples").glob("*.npz"))) == 1
+
+
+def test_thesis_standin_on_the_smoke_spec(tmp_path):
+    res = sw.run_sweep(SMOKE, tmp_path / "thesis", quiet=True, estimate=THESIS_STANDIN)
+    assert res.n_errors == 0 and len(res.rows) == 8
+    for r in res.rows:
+        assert r["sense"] == -1 and r["truth"] == "range" and r["align"] == "scale_shift"
+        assert {"spearman_map_red", "spearman_map_green", "spearman_map_blue",
+                "spearman_map_rgb"} <= set(r)
+        assert r["spearman_map_red"] == pytest.approx(r["spearman"])
+        assert r["resolution_noise"] == "realisations" and r["resolution_m"] > 0
+    page = res.report_html.read_text()
+    assert page.count('alt="channels"') == 1                 # the one sample's Fig. 35 meshes
+    assert 'alt="thesis per-channel Spearman vs path"' in page
 
 
 def _estimator_available() -> bool:

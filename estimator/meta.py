@@ -132,6 +132,7 @@ def illumination_from_meta(meta, *, method: str):
     """Sun and sky from meta['sun'] and meta['sky'] (defaults of :mod:`sim.light` elsewhere)."""
     from sim.light import daylight
     from sim.light.illumination import illumination
+    from sim.light.surface import WATER_REFRACTIVE_INDEX
 
     sun = require(meta, "sun", method=method)
     enabled = bool(sun.get("enabled", True))
@@ -146,7 +147,9 @@ def illumination_from_meta(meta, *, method: str):
                                         daylight.DEFAULT_SUN_IRRADIANCE_560_W_M2_NM),
         sky_enabled=bool(sky.get("enabled", True)),
         sky_radiance_560_w_m2_sr_nm=_num(sky, "radiance_560_w_m2_sr_nm",
-                                         daylight.DEFAULT_SKY_RADIANCE_560_W_M2_SR_NM))
+                                         daylight.DEFAULT_SKY_RADIANCE_560_W_M2_SR_NM),
+        refractive_index=_num(optional(meta, "illumination", default={}) or {}, "refractive_index",
+                              WATER_REFRACTIVE_INDEX))
 
 
 def _num(table: dict, key: str, default: float) -> float:

@@ -150,15 +150,13 @@ def water_body(water_type: str = "pure", *, temperature_c: float = 20.0,
     notes.append("pure-water scattering uses Quan & Fry's (1995) refractive index beyond its "
                  "400-700 nm fit" + ("" if in_fit_range(550.0, t, s) else
                                      " and beyond its 0-30 C / 0-35 PSU fit"))
-    params: dict = {"sea_salt_g_per_l": round(sea_salt_g_per_l(t, s), 4)}
+    params: dict = {"sea_salt_g_per_l": round(sea_salt_g_per_l(t, s), 4), "scattering": bool(scattering)}
 
     if water_type == "pure":
         zero = np.zeros_like(wl)
-        return WaterBody("pure", t, s, wl, a_w, b_w, zero, None,
-                         "pure water" if s == 0 else "pure sea water", tuple(citations),
-                         tuple(notes), params) if scattering else \
-            WaterBody("pure", t, s, wl, a_w, b_w, zero, None, "pure water" if s == 0 else
-                      "pure sea water", tuple(citations), tuple(notes), params).without_scattering()
+        body = WaterBody("pure", t, s, wl, a_w, b_w, zero, None, "pure water" if s == 0 else "pure sea water",
+                         tuple(citations), tuple(notes), params)
+        return body if scattering else body.without_scattering()
 
     particle_phase = phase_function(phase, g=phase_g, backscatter_fraction=backscatter_fraction)
     if water_type == "custom":

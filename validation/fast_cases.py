@@ -72,16 +72,17 @@ RELIEF_RADIUS_M = (0.15, 0.40)
 RELIEF_FILL = 0.5
 
 
+#: The scene materials by the names the renderer's material registry gives them
+#: (:mod:`sim.scene.materials`, where the spectra are defined and documented).
+MATERIAL_NAMES = {"grey": "grey25", "dark-grey": "grey08", "rock": "dull-rock", "coral": "red-coral",
+                  "sand": "bright-sand"}
+
+
 def reflectance_spectra() -> np.ndarray:
     """(len(MATERIALS), len(GRID_NM)) reflectances of the modelled materials (module docstring)."""
-    wl = GRID_NM
-    out = np.stack([
-        np.full_like(wl, 0.25),
-        np.full_like(wl, 0.08),
-        0.06 + 0.14 * (wl - 360.0) / 470.0,
-        0.04 + 0.36 / (1.0 + np.exp(-(wl - 600.0) / 15.0)),
-        0.45 - 0.30 * np.exp(-(wl - 360.0) / 120.0),
-    ])
+    from sim.scene.materials import reflectance
+
+    out = np.stack([reflectance(MATERIAL_NAMES[m]) for m in MATERIALS])
     out.setflags(write=False)
     return out
 

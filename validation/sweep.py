@@ -64,11 +64,15 @@ from .resolution import block_mean, one_hot, range_resolution
 TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisations",
             "resolution_block_px", "relative_truth",
             "align", "estimator_input", "min_valid_pixels", "grid", "case", "waters", "isp",
-            "estimator", "dmax", "report")
+            "estimator", "dmax", "report", "render", "reference")
 CASE_KEYS = ("depth_m", "range_m", "pitch_deg", "fov_deg", "width", "height", "camera_height_m",
              "wall_yaw_deg", "relief", "bottom", "texture_seed", "water", "temperature_c",
              "salinity_psu", "water_source", "scattering", "sun_zenith_deg", "sun_azimuth_deg",
-             "sun_enabled", "sky_enabled", "sky_radiance_560_w_m2_sr_nm", "filter", "camera", "isp")
+             "sun_enabled", "sky_enabled", "sky_radiance_560_w_m2_sr_nm", "filter", "camera", "isp",
+             "scene")
+#: With ``scene`` (a scene file, rendered as it is), only these case keys may be given too.
+SCENE_CASE_KEYS = ("scene", "width", "height", "isp")
+RENDER_KEYS = ("spp", "integrator")
 WATER_KEYS = ("type", "source", "chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
               "particle_scattering_550_per_m", "particle_scattering_exponent")
 DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit")
@@ -143,7 +147,17 @@ class SweepSpec:
     report_enabled: bool
     report_samples: tuple
     report_max_samples: int
-    raw: dict = field(repr=False)
+    render_spp: int = 16
+    render_integrator: str = "beer-lambert"
+    reference: str | None = None
+    raw: dict = field(repr=False, default_factory=dict)
+
+    @property
+    def reference_path(self) -> Path | None:
+        if self.reference is None:
+            return None
+        p = Path(self.reference)
+        return p if p.is_absolute() or self.path is None else self.path.parent / p
 
     @property
     def spec_hash(self) -> str:
@@ -259,6 +273,16 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     agg = check_choice(dm.get("aggregate", "median"), dmax_mod.AGGREGATES, name="[dmax] aggregate")
     dfit = check_choice(dm.get("fit", "isotonic"), dmax_mod.FITS, name="[dmax] fit")
 
+    rend = _expect(raw.get("render", {}), dict, "[render]")
+    _unknown(rend, RENDER_KEYS, "[render]")
+    render_spp = _expect(rend.get("spp", 16), int, "[render] spp")
+    if not 1 <= render_spp <= 65536:
+        raise InputError(f"[render] spp must be from 1 to 65536, not {render_spp}")
+    render_integrator = check_choice(rend.get("integrator", "beer-lambert"),
+                                     ("beer-lambert", "volpath", "volpathmis"), name="[render] integrator")
+    if fast and rend:
+        raise InputError("[render] applies to rendered sweeps (fast = false), not to fast = true")
+
     rep = _expect(raw.get("report", {}), dict, "[report]")
     _unknown(rep, REPORT_KEYS, "[report]")
     rep_enabled = _expect(rep.get("enabled", True), bool, "[report] enabled")
@@ -271,6 +295,12 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     if not 0 <= max_samples <= 50:
         raise InputError("[report] max_samples must be from 0 to 50")
 
+    reference = raw.get("reference")
+    if reference is not None:
+        _expect(reference, str, "reference")
+        if not reference.endswith(".json"):
+            raise InputError(f"reference must name a .json file, not {reference!r}")
+
     spec = SweepSpec(name=str(raw.get("name", name)), path=path, fast=fast, seed=seed,
                      methods=tuple(methods) if methods else (), noise_realisations=k,
                      resolution_block_px=block,
@@ -278,7 +308,9 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                      min_valid_pixels=min_valid, grid=grid, case=case, waters=waters, isp=isp,
                      estimator_options=est_opts, dmax_criteria=criteria, dmax_setting=setting,
                      dmax_path=dpath, dmax_aggregate=agg, dmax_fit=dfit, report_enabled=rep_enabled,
-                     report_samples=tuple(samples), report_max_samples=max_samples, raw=raw)
+                     report_samples=tuple(samples), report_max_samples=max_samples,
+                     render_spp=render_spp, render_integrator=render_integrator, reference=reference,
+                     raw=raw)
     expand(spec)       # every case checked before anything runs
     return spec
 
@@ -314,6 +346,7 @@ def case_params(resolved: Mapping):
     from .fast_cases import FastCaseParams, isp_settings
 
     v = dict(resolved)
+    v.pop("scene", None)
     water = v.pop("water_definition")
     isp = v.pop("isp_definition")
     v.pop("water")
@@ -336,7 +369,47 @@ def _case_defaults(spec: SweepSpec) -> dict:
 
     d = FastCaseParams()
     out = {k: getattr(d, k) for k in CASE_KEYS if hasattr(d, k)}
-    out.update({"filter": d.filters[0], "isp": DEFAULT_ISP, "texture_seed": spec.seed})
+    out.update({"filter": d.filters[0], "isp": DEFAULT_ISP, "texture_seed": spec.seed, "scene": ""})
+    return out
+
+
+def _scene_path(spec: SweepSpec, name: str) -> Path:
+    path = Path(str(name))
+    if not path.is_absolute() and not path.exists() and spec.path is not None:
+        path = spec.path.parent / path
+    return path
+
+
+def _scene_case(spec: SweepSpec, values: dict) -> dict:
+    """Check a ``scene`` case: a rendered sweep, only SCENE_CASE_KEYS beside it. The case's
+    other values (what results.csv shows, what the path axes mean) come from the file."""
+    from sim.scene.spec import load_scene
+
+    if spec.fast:
+        raise InputError("scene cases are rendered: set fast = false")
+    given = set(spec.case) | set(spec.grid)
+    extra = sorted(given - set(SCENE_CASE_KEYS))
+    if extra:
+        raise InputError(f"{extra[0]} cannot be combined with scene (the scene file defines it); "
+                         f"with scene only {', '.join(SCENE_CASE_KEYS[1:])} may be set")
+    scene = load_scene(_scene_path(spec, values["scene"]))
+    cam, w, sun, sky = scene["camera"], scene["water"], scene["sun"], scene["sky"]
+    from_file = {"depth_m": cam["depth_m"], "range_m": cam["range_m"], "pitch_deg": cam["pitch_deg"],
+                 "fov_deg": cam["fov_deg"], "width": cam["width"], "height": cam["height"],
+                 "water": w["type"], "temperature_c": w["temperature_c"], "salinity_psu": w["salinity_psu"],
+                 "water_source": w["source"], "scattering": w["scattering"],
+                 "sun_zenith_deg": sun["zenith_deg"], "sun_azimuth_deg": sun["azimuth_deg"],
+                 "sun_enabled": sun["enabled"], "sky_enabled": sky["enabled"],
+                 "sky_radiance_560_w_m2_sr_nm": sky["radiance_560_w_m2_sr_nm"],
+                 "filter": cam["filters"][0], "camera": cam["sensitivity"]}
+    if w["type"] == "custom":
+        raise InputError(f"scene {values['scene']}: custom water is not supported in scene cases")
+    out = {**values, **from_file}
+    for key in ("width", "height", "isp"):
+        if key in given:
+            out[key] = values[key]
+    for key in ("camera_height_m", "wall_yaw_deg", "relief", "bottom", "texture_seed"):
+        out[key] = None  # the fast scene's geometry keys mean nothing for a scene file
     return out
 
 
@@ -347,14 +420,22 @@ def expand(spec: SweepSpec) -> list[Case]:
     cases = []
     for i, combo in enumerate(itertools.product(*(spec.grid[a] for a in axes))):
         values = {**defaults, **spec.case, **dict(zip(axes, combo))}
-        resolved = {**values, "water_definition": _resolve_water(spec, values["water"]),
-                    "isp_definition": _resolve_isp(spec, values["isp"])}
         try:
-            case_params(resolved)
+            if values.get("scene"):
+                values = _scene_case(spec, values)
+            resolved = {**values, "water_definition": _resolve_water(spec, values["water"]),
+                        "isp_definition": _resolve_isp(spec, values["isp"])}
+            if values.get("scene"):
+                resolved["scene_path"] = str(_scene_path(spec, values["scene"]).resolve())
+                # The file's contents are part of the case's identity (edit the file, rerun).
+                resolved["scene_sha256"] = hashlib.sha256(Path(resolved["scene_path"]).read_bytes()).hexdigest()
+            else:
+                case_params(resolved)
         except (InputError, TypeError) as exc:
             where = ", ".join(f"{a} = {json.dumps(c)}" for a, c in zip(axes, combo))
             raise InputError(f"case {i} ({where}): {exc}") from None
         ident = {"case": resolved, "runner": "fast" if spec.fast else "render",
+                 "render": None if spec.fast else [spec.render_spp, spec.render_integrator],
                  "noise_realisations": spec.noise_realisations, "seed": spec.seed,
                  "resolution_block_px": spec.resolution_block_px,
                  "methods": list(spec.methods), "estimator": spec.estimator_options,
@@ -414,23 +495,48 @@ class FastRunner:
 
 
 class RenderRunner:
-    """The Mitsuba renderer: the hook the lead plugs the render path into."""
+    """The Mitsuba renderer (:mod:`validation.render_cases`): the fast scene with real geometry,
+    or a scene file (case key ``scene``), at the spec's [render] spp and integrator."""
 
     name = "render"
 
-    def check(self):
-        raise InputError("the Mitsuba render runner is not available to sweeps yet; "
-                         "set fast = true in the sweep spec to use the analytic model")
+    def __init__(self, spec: SweepSpec | None = None):
+        self.spec = spec
 
-    def run(self, case: Case, *, realisations: int) -> CaseData:  # pragma: no cover
-        self.check()
+    def check(self):
+        from sim.render.variants import use_variant
+
+        use_variant("auto")
+
+    def run(self, case: Case, *, realisations: int) -> CaseData:
+        from .render_cases import render_case
+
+        spp = self.spec.render_spp if self.spec else 16
+        integrator = self.spec.render_integrator if self.spec else "beer-lambert"
+        isp = None
+        if case.values.get("scene"):
+            from .fast_cases import isp_settings
+
+            given = set(self.spec.case) | set(self.spec.grid) if self.spec else set()
+            isp = isp_settings(case.resolved["isp_definition"]) if "isp" in given else None
+            params = None
+        else:
+            params = case_params(case.resolved)
+        out = render_case(case, params=params, spp=spp, integrator=integrator, realisations=realisations,
+                          isp=isp)
+        reals = tuple(Realisation(u, f, m) for u, f, m in out["realisations"])
+        return CaseData(linear_unfiltered=out["linear_unfiltered"], linear_filtered=out["linear_filtered"],
+                        realisations=reals, truth=out["truth"], meta=reals[0].meta)
 
 
 RUNNERS: dict[str, Callable[[], object]] = {"fast": FastRunner, "render": RenderRunner}
 
 
 def runner_for(spec: SweepSpec):
-    return RUNNERS["fast" if spec.fast else "render"]()
+    if spec.fast:
+        return RUNNERS["fast"]()
+    factory = RUNNERS["render"]
+    return factory(spec) if factory is RenderRunner else factory()
 
 
 # --- estimators ------------------------------------------------------------------------------

@@ -55,7 +55,7 @@ def _mesh(name: str, tm, bsdf: dict) -> "mi.Mesh":
 
 
 def mesh_name(index: int, object_id: int) -> str:
-    return f"obj{object_id:03d}_part{index:04d}"
+    return f"obj{object_id:05d}_part{index:05d}"
 
 
 def _sky_bitmap(resolved: ResolvedScene, scale: float) -> "mi.Bitmap":

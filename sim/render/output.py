@@ -61,7 +61,10 @@ def build_meta(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int) -
     r = result.resolved
     spec = r.spec
     cam = spec["camera"]
-    legend = {str(i + 1): {"kind": o["kind"], "name": o["name"]} for i, o in enumerate(spec["objects"])}
+    legend = {}
+    for i, o in enumerate(spec["objects"]):
+        oid = str(o["object_id"] if o.get("object_id") is not None else i + 1)
+        legend.setdefault(oid, {"kind": o["kind"], "name": o["name"]})
     images = image_files(cam["filters"], bool(spec["isp"]["jpeg_quality"]))
     for key, info in images.items():
         info.update(isp_meta[info["filter"] if info["filter"] != "none" else "none"])
@@ -84,9 +87,11 @@ def build_meta(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int) -
         "images": images,
         "ground_truth": {"file": "ground_truth.exr", "channels": ["range", "z", "depth", "sun_path", "path",
                                                                    "normal.X", "normal.Y", "normal.Z",
-                                                                   "object_id", "valid"],
-                         "units": "m for range, z, depth, sun_path, path; unit vector for normal; "
-                                  "object_id 1-based (0 = nothing), pixel averages of the samples"},
+                                                                   "object_id", "material", "valid"],
+                         "units": "m for range, z, depth, sun_path, path (means over the pixel's samples); "
+                                  "unit vector for normal; object_id 1-based (legend: objects); material "
+                                  "0-based (legend: materials), -1 = none; valid 1 where every sample "
+                                  "hit the same object, else 0 and every map 0"},
         "objects": legend,
         "materials": list(r.material_names),
         "render": {"integrator": result.integrator, "variant": result.variant, "spp": result.spp,

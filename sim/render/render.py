@@ -43,6 +43,18 @@ def pass_plan(width: int, height: int, spp: int, passes: int = 0) -> list[int]:
     return [per] * (spp // per)
 
 
+def finish_ground_truth(gt: dict, object_id_sq: np.ndarray) -> dict:
+    """``valid`` = 1 where every sample of the pixel hit one and the same object (the spread of
+    object ids within the pixel is zero), else 0; invalid pixels get 0 maps and material -1."""
+    oid = gt["object_id"]
+    pure = (gt["valid"] > 1 - 1e-6) & (np.abs(object_id_sq - oid * oid) <= 1e-4 * np.maximum(1.0, oid * oid))
+    out = {k: np.where(pure, v, 0.0) for k, v in gt.items()}
+    out["material"] = np.where(pure, np.round(gt["material"]), -1.0)
+    out["object_id"] = np.where(pure, np.round(oid), 0.0)
+    out["valid"] = pure.astype(np.float64)
+    return out
+
+
 class Renderer:
     """A Mitsuba scene built once for one integrator, rendered as often as asked."""
 
@@ -83,7 +95,9 @@ class Renderer:
         aovs = total[..., 1:]  # channel 0 is the film's (unused) luminance
         names = self.resolved.responses.image_names
         linear = {name: aovs[..., 3 * i:3 * i + 3].astype(np.float32) for i, name in enumerate(names)}
-        gt = {name: aovs[..., self.n_channels + j].astype(np.float32) for j, name in enumerate(GROUND_TRUTH)}
+        gt = {name: aovs[..., self.n_channels + j] for j, name in enumerate(GROUND_TRUTH)}
+        id_sq = aovs[..., self.n_channels + len(GROUND_TRUTH)]
+        gt = {name: v.astype(np.float32) for name, v in finish_ground_truth(gt, id_sq).items()}
         timings = {"build_s": self.build_s, "render_s": t_render, "total_s": self.build_s + t_render}
         return RenderResult(self.resolved, linear, gt, self.variant, self.integrator, spp, seed, len(plan), timings)
 

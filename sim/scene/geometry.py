@@ -96,6 +96,13 @@ def rock(obj: dict, camera: dict, rng) -> list[Part]:
     return [Part(_blob(obj, rng, lobes=6, lobe_width=0.8, squash=0.7), obj["material"])]
 
 
+def sphere(obj: dict, camera: dict, rng) -> list[Part]:
+    x, y, d = obj["center_m"]
+    m = trimesh.creation.icosphere(subdivisions=4, radius=obj["radius_m"])
+    m.apply_translation([x, y, -d])
+    return [Part(m, obj["material"])]
+
+
 def sand(obj: dict, camera: dict, rng) -> list[Part]:
     sx, sy = obj["size_m"]
     cell = obj["cell_m"]
@@ -187,7 +194,7 @@ def user_mesh(obj: dict, camera: dict, rng, *, base_dir: str = ".") -> list[Part
     return [Part(m, obj["material"])]
 
 
-BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sand": sand, "line": line,
+BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sphere": sphere, "sand": sand, "line": line,
             "colorchecker": colorchecker, "plane": plane}
 
 

@@ -13,6 +13,15 @@ Registry :data:`MATERIALS`:
 ``rock``        reef rock / concrete: 0.15 at 400 nm to 0.25 at 700 nm.
 ``red-line``    a red measuring line: 0.05 below 580 nm, 0.60 above 620 nm.
 
+The five materials of the analytic "fast" scene (``validation.fast_cases``), kept here so that
+the renderer can draw the same scene:
+
+``grey25``      0.25, flat (concrete, grey rock)
+``grey08``      0.08, flat
+``dull-rock``   0.06 + 0.14 (l - 360) / 470, a dull brownish rock rising to the red
+``red-coral``   0.04 + 0.36 / (1 + exp(-(l - 600) / 15)), pigmented coral or red algae
+``bright-sand`` 0.45 - 0.30 exp(-(l - 360) / 120), bright carbonate sand rising to the red
+
 The non-ColorChecker spectra are *modelled*: smooth shapes chosen after the class means of coral
 reef bottom types in E. J. Hochberg, M. J. Atkinson and S. Andrefouet, 'Spectral reflectance of
 coral reef bottom-types worldwide and implications for coral reef remote sensing', Remote Sens.
@@ -55,6 +64,11 @@ def _modelled() -> dict[str, np.ndarray]:
                          - 0.02 * _gauss(wl, 675.0, 10.0), 0.01, 0.5),
         "rock": np.clip(0.15 + 0.10 * (wl - 400.0) / 300.0, 0.12, 0.28),
         "red-line": 0.05 + 0.55 * _logistic(wl, 600.0, 8.0),
+        "grey25": np.full_like(wl, 0.25),
+        "grey08": np.full_like(wl, 0.08),
+        "dull-rock": 0.06 + 0.14 * (wl - 360.0) / 470.0,
+        "red-coral": 0.04 + 0.36 / (1.0 + np.exp(-(wl - 600.0) / 15.0)),
+        "bright-sand": 0.45 - 0.30 * np.exp(-(wl - 360.0) / 120.0),
     }
 
 

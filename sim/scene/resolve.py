@@ -133,7 +133,8 @@ def resolve(spec: dict) -> ResolvedScene:
             if top > 0:
                 raise InputError(f"objects.{i} ({obj['kind']}) reaches {top:.2f} m above the surface; "
                                  "everything must stay below z = 0 (depth > 0)")
-            meshes.append(SceneMesh(part, names.index(key), i + 1))
+            oid = obj["object_id"] if obj["object_id"] is not None else i + 1
+            meshes.append(SceneMesh(part, names.index(key), oid))
     if not meshes:
         raise InputError("the scene has no [[objects]]: add at least one (e.g. a wall)")
     return ResolvedScene(spec, water, illum, cam_sens, responses, isp, pose, tuple(meshes), tuple(names),

@@ -130,6 +130,8 @@ _OBJECT_COMMON = {
     "name": Key("str", "", "Free-text name (meta.json and the object_id legend)."),
     "material": Key("any", "rock", "Material: a name from sim.scene.materials, a number in [0, 1] or a CSV path."),
     "seed": Key("int", 0, "Seed of the procedural geometry.", 0, 2**31 - 1),
+    "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
+                     "file); objects that share an id are one object (a wall made of patches).", 1, 65535),
 }
 
 OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
@@ -155,6 +157,10 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "depth_m": Key("float", REQUIRED, "Depth of the centre below the surface, m.", required=True),
         "radius_m": Key("float", 0.4, "Mean radius, m.", 0.01, 100.0),
         "bumpiness": Key("float", 0.15, "Relative amplitude of the relief.", 0.0, 0.9),
+    },
+    "sphere": {
+        "center_m": Key("vec3", REQUIRED, "Centre [x, y, depth], m.", required=True),
+        "radius_m": Key("float", 0.3, "Radius, m.", 0.001, 100.0),
     },
     "sand": {
         "depth_m": Key("float", REQUIRED, "Depth of the mean sea bed, m.", required=True),

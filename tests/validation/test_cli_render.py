@@ -25,7 +25,11 @@ def test_render_writes_every_file_and_meta(run_cli, tmp_path):
         assert meta["images"][key]["exposure_scale"] > 0
     gt = imageio.read_exr(out / "ground_truth.exr")
     assert set(gt) == {"range", "z", "depth", "sun_path", "path", "normal.X", "normal.Y", "normal.Z",
-                       "object_id", "valid"}
+                       "object_id", "material", "valid"}
+    v = gt["valid"] == 1
+    assert set(np.unique(gt["valid"])) <= {0.0, 1.0} and v.mean() > 0.5
+    assert np.all(gt["object_id"][v] == np.round(gt["object_id"][v])) and np.all(gt["object_id"][v] >= 1)
+    assert np.all(gt["material"][~v] == -1) and np.all(gt["range"][~v] == 0)
     lin = imageio.read_exr_rgb(out / "filtered.exr")
     assert lin.shape == (18, 32, 3) and np.all(np.isfinite(lin))
     assert np.array_equal(lin, imageio.read_exr_rgb(out / "filtered-flip4-dive.exr"))

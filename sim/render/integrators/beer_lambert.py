@@ -33,7 +33,7 @@ import mitsuba as mi
 import numpy as np
 
 from ..light_tables import PHASE_BINS, LightTables
-from .common import (GROUND_TRUTH, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
+from .common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
                      primary_hit)
 
 
@@ -74,7 +74,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.ready = True
 
     def aov_names(self):
-        return [f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
+        return ([f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
+                + [f"gt_{g}" for g in SAMPLE_CHANNELS])
 
     # -- helpers -----------------------------------------------------------------------------
 

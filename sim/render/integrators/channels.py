@@ -22,7 +22,7 @@ import mitsuba as mi
 import numpy as np
 
 from ...spectral import GRID_NM
-from .common import GROUND_TRUTH, SceneConstants, ground_truth, primary_hit
+from .common import GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, ground_truth, primary_hit
 
 
 class ChannelsIntegrator(mi.SamplingIntegrator):
@@ -48,7 +48,8 @@ class ChannelsIntegrator(mi.SamplingIntegrator):
         self.ready = True
 
     def aov_names(self):
-        return [f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
+        return ([f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
+                + [f"gt_{g}" for g in SAMPLE_CHANNELS])
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         if not self.ready:

@@ -11,9 +11,14 @@ from ... import path_tables
 #: Ground-truth AOVs, in order: range (m, along the ray), z (m, along the camera axis), depth (m
 #: below the surface of the seen point), sun_path (m of water along the refracted sun), path
 #: (sun_path + range), normal (unit, facing the camera), object_id (1-based, 0 = nothing),
-#: valid (1 where the ray hit an object). Pixel values are averages over the pixel's samples.
+#: material (0-based index into meta.json's materials, -1 = nothing), valid (1 where the ray hit
+#: an object). The integrator's values are averages over each pixel's samples; the renderer
+#: turns ``valid`` into 1 only where every sample hit one and the same object (see
+#: :data:`SAMPLE_CHANNELS`), so mixed pixels at edges are marked invalid.
 GROUND_TRUTH = ("range", "z", "depth", "sun_path", "path", "normal.X", "normal.Y", "normal.Z",
-                "object_id", "valid")
+                "object_id", "material", "valid")
+#: Extra per-sample channel, used to find mixed pixels: the mean of (object_id)^2.
+SAMPLE_CHANNELS = ("object_id_sq",)
 
 WINDOW_BINS = 512
 
@@ -114,7 +119,8 @@ def ground_truth(ray, si, sid, hit, consts: SceneConstants):
     n = si.sh_frame.n
     n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
     sun_path = depth * consts.sun_sec
-    obj = dr.gather(mi.UInt32, consts.object_of_shape, sid, hit)
+    obj = mi.Float(dr.gather(mi.UInt32, consts.object_of_shape, sid, hit))
+    mat = dr.select(hit, mi.Float(dr.gather(mi.UInt32, consts.material_of_shape, sid, hit)), -1.0)
     return [t, dr.select(hit, dr.dot(offset, consts.forward), 0.0), depth, sun_path, sun_path + t,
             dr.select(hit, n.x, 0.0), dr.select(hit, n.y, 0.0), dr.select(hit, n.z, 0.0),
-            mi.Float(obj), dr.select(hit, 1.0, 0.0)]
+            obj, mat, dr.select(hit, 1.0, 0.0), obj * obj]

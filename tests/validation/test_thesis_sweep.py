@@ -1,0 +1,41 @@
+"""The five thesis cases, rendered and run through every estimator (a small version)."""
+
+from pathlib import Path
+
+import pytest
+
+from validation.thesis_cases import VERDICTS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_thesis_sweep_prints_the_five_case_table(run_cli, tmp_path):
+    text = (ROOT / "scenes" / "sweeps" / "thesis.toml").read_text()
+    text = text.replace('"../thesis/', f'"{ROOT}/scenes/thesis/')
+    text = text.replace("width = 480", "width = 48").replace("height = 270", "height = 27")
+    text = text.replace("spp = 32", "spp = 4")
+    (tmp_path / "thesis.toml").write_text(text)
+    code, out, err = run_cli("validate", tmp_path / "thesis.toml", "--out", tmp_path / "o", "--quiet")
+    assert code == 0, err
+    for (depth, rng), (figs, _) in VERDICTS.items():
+        assert figs in out
+        assert f"{depth:>5.1f} {rng:>5.1f} {depth + rng:>5.1f}" in out
+    for method in ("thesis", "beer-lambert", "absolute"):
+        assert method in out
+    assert (tmp_path / "o" / "report.html").exists()
+    rows = (tmp_path / "o" / "results.csv").read_text().splitlines()
+    assert len(rows) == 1 + 5 * 3
+
+
+def test_scene_cases_refuse_fast_geometry_keys(tmp_path):
+    from sim.errors import InputError
+    from validation.sweep import load_spec
+
+    (tmp_path / "s.toml").write_text(f'fast = false\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n'
+                                     '[case]\nwall_yaw_deg = 10.0\n')
+    with pytest.raises(InputError, match="cannot be combined with scene"):
+        load_spec(tmp_path / "s.toml")
+    (tmp_path / "f.toml").write_text(f'fast = true\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n')
+    with pytest.raises(InputError, match="set fast = false"):
+        load_spec(tmp_path / "f.toml")

@@ -359,11 +359,22 @@ cdom_a440_per_m = 0.3
     assert params.isp.bit_depth == 16 and params.isp.encoding == "linear"
 
 
-def test_the_render_runner_says_it_is_not_wired_yet(tmp_path):
-    path = _spec(tmp_path, SPEC_TEXT.replace("fast = true", "fast = false"))
-    with pytest.raises(InputError, match="render runner is not available.*fast = true"):
-        sw.run_sweep(path, tmp_path / "out", quiet=True, estimate=DOUBLES)
-    assert not (tmp_path / "out").exists()
+def test_the_render_runner_draws_the_fast_scene(tmp_path):
+    # The same case, fast and rendered: the Mitsuba scene of validation.render_cases is the fast
+    # scene, so object ids agree wherever both see one object (but for the odd pixel on an edge
+    # whose centre and random samples fall on different sides), and ranges agree to within the
+    # rendered pixels' sample averaging.
+    spec = sw.parse_spec({"fast": False, "seed": 5, "render": {"spp": 4},
+                          "case": {"width": 32, "height": 18, "depth_m": 4.0, "range_m": 3.0}})
+    case = sw.expand(spec)[0]
+    rendered = sw.runner_for(spec).run(case, realisations=1)
+    fast = sw.FastRunner().run(case, realisations=1)
+    both = rendered.truth["valid"] & np.asarray(fast.truth["valid"], bool)
+    assert both.mean() > 0.8
+    assert np.mean(rendered.truth["object_id"][both] == fast.truth["object_id"][both]) > 0.99
+    assert np.median(np.abs(rendered.truth["range"][both] - fast.truth["range"][both])) < 5e-3
+    assert rendered.meta["camera"]["depth_m"] == 4.0 and rendered.meta["filters"] == ["flip4-dive"]
+    assert rendered.realisations[0].filtered.pixels.shape == (18, 32, 3)
 
 
 def test_unknown_method_is_refused_with_the_valid_ones(tmp_path):

@@ -372,7 +372,8 @@ def test_the_render_runner_draws_the_fast_scene(tmp_path):
     both = rendered.truth["valid"] & np.asarray(fast.truth["valid"], bool)
     assert both.mean() > 0.8
     assert np.mean(rendered.truth["object_id"][both] == fast.truth["object_id"][both]) > 0.99
-    assert np.median(np.abs(rendered.truth["range"][both] - fast.truth["range"][both])) < 5e-3
+    # 4 random samples per pixel of a range that changes by about 0.1 m across a pixel here.
+    assert np.median(np.abs(rendered.truth["range"][both] - fast.truth["range"][both])) < 0.02
     assert rendered.meta["camera"]["depth_m"] == 4.0 and rendered.meta["filters"] == ["flip4-dive"]
     assert rendered.realisations[0].filtered.pixels.shape == (18, 32, 3)
 

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.analytic import azimuthal_cosine_integral
 from sim.errors import InputError, check_choice
 
 from .inputs import CHANNELS
@@ -47,22 +48,6 @@ PATH_MIN_M = -5.0          # negative paths: the model continued, for offsets of
 PATH_MAX_M = 100.0
 PATH_STEP_M = 0.01
 ATTENUATIONS = ("beam", "absorption")
-
-
-def azimuthal_cosine_integral(tilt_rad, theta_rad):
-    """A(t, theta) = integral over azimuth of max(0, N . w) for a normal N at tilt t from the
-    zenith and directions w at theta from the zenith (the same closed form as
-    :mod:`sim.analytic` uses for the sky)."""
-    t = np.asarray(tilt_rad, dtype=float)[..., None]
-    th = np.asarray(theta_rad, dtype=float)
-    a = np.cos(t) * np.cos(th)
-    b = np.sin(t) * np.sin(th)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        phi0 = np.arccos(np.clip(-a / np.where(b > 0, b, 1.0), -1.0, 1.0))
-    partial = 2.0 * (a * phi0 + b * np.sin(phi0))
-    full = 2.0 * np.pi * np.clip(a, 0.0, None)
-    return np.where(b <= 1e-12, full,
-                    np.where(a >= b, 2 * np.pi * a, np.where(a <= -b, 0.0, partial)))
 
 
 @dataclass(frozen=True, eq=False)

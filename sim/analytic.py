@@ -67,8 +67,9 @@ class PixelGeometry:
             raise InputError("depth_m must be finite and >= 0 m (below the surface) at valid pixels")
 
 
-def _azimuthal_cosine_integral(tilt_rad, theta_rad):
-    """A(t, theta) = integral over phi of max(0, N . w) for N at tilt t from the zenith."""
+def azimuthal_cosine_integral(tilt_rad, theta_rad):
+    """A(t, theta) = integral over azimuth of max(0, N . w) for a normal N at tilt t from the
+    zenith and directions w at theta from the zenith (closed form; shape (..., n_theta))."""
     t = np.asarray(tilt_rad, dtype=float)[..., None]
     th = np.asarray(theta_rad, dtype=float)
     a = np.cos(t) * np.cos(th)
@@ -142,7 +143,7 @@ def linear_images(geometry: PixelGeometry, reflectance: np.ndarray, water: Water
             m = mat[p]
             val = cos_sun[p, None, None] * _lookup_rows(f_sun, m, z[p] * sec_w + r[p])
             if illum.has_sky:
-                a_q = _azimuthal_cosine_integral(tilt[p], theta_q) * w_q           # (n, q)
+                a_q = azimuthal_cosine_integral(tilt[p], theta_q) * w_q           # (n, q)
                 paths = z[p, None] * sec_q[None, :] + r[p, None]                   # (n, q)
                 sky = (_lookup_rows(f_sky, m, paths) * a_q[:, None, None, :]).sum(axis=-1)
                 val = val + sky
@@ -154,7 +155,7 @@ def linear_images(geometry: PixelGeometry, reflectance: np.ndarray, water: Water
             p = idx[start:start + 512]
             e = cos_sun[p, None] * e_w[None, :] * np.exp(-np.outer(z[p] * sec_w, c))
             if illum.has_sky:
-                a_q = _azimuthal_cosine_integral(tilt[p], theta_q) * w_q
+                a_q = azimuthal_cosine_integral(tilt[p], theta_q) * w_q
                 decay = np.exp(-(z[p, None, None] * sec_q[None, :, None]) * c[None, None, :])
                 e = e + lsky[None, :] * np.einsum("nq,nql->nl", a_q, decay)
             radiance = rho[mat[p]] / np.pi * e * np.exp(-np.outer(r[p], c))

@@ -123,8 +123,10 @@ def maps_figure(s: Sample) -> bytes:
     fig, ax = plt.subplots(1, len(methods), figsize=(3.6 * len(methods), 2.5), squeeze=False)
     for a, m in zip(ax[0], methods):
         d = s.methods[m]
-        mp = np.asarray(d["maps"][d["primary"]], float)
-        h = a.imshow(_masked(mp, d["valid"]), cmap="viridis")
+        mp = _masked(np.asarray(d["maps"][d["primary"]], float), d["valid"])
+        # Colours span the 1st-99th percentile: a few outlying pixels must not flatten the map.
+        lo, hi = (np.percentile(mp.compressed(), [1, 99]) if mp.count() else (None, None))
+        h = a.imshow(mp, cmap="viridis", vmin=lo, vmax=hi)
         sense = "larger = farther" if d["sense"] == 1 else "larger = nearer"
         a.set_title(f"{m}: {d['primary']} ({d['quantity']}, {sense})", fontsize=8)
         a.set_axis_off()

@@ -1,5 +1,6 @@
 """One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
 
+from .bench import bench
 from .demo import demo
 from .doctor import doctor
 from .estimate import estimate
@@ -7,4 +8,4 @@ from .optics import optics
 from .render import render
 from .validate import validate
 
-COMMANDS = [optics, render, estimate, validate, demo, doctor]
+COMMANDS = [optics, render, estimate, validate, demo, bench, doctor]

@@ -50,6 +50,35 @@ class JerlovConstituents:
     notes: tuple[str, ...]
 
 
+def _ranges(values) -> str:
+    """'340-411, 716-800' for a sorted list of wavelengths on a regular grid."""
+    if not values:
+        return ""
+    step = min((b - a for a, b in zip(values, values[1:])), default=1.0)
+    out, start, prev = [], values[0], values[0]
+    for v in values[1:]:
+        if v - prev > step * 1.5:
+            out.append(f"{start:g}" if start == prev else f"{start:g}-{prev:g}")
+            start = v
+        prev = v
+    out.append(f"{start:g}" if start == prev else f"{start:g}-{prev:g}")
+    return ", ".join(out)
+
+
+def _summarise_provenance(message: str, water_type: str) -> str:
+    """The jerlov package's ProvenanceWarning lists every flagged wavelength; keep the ranges."""
+    import re
+
+    quantity = message.split(" ", 1)[0]
+    flagged: dict[str, list[float]] = {}
+    for status, wl in re.findall(r"([A-Za-z_]+) at ([0-9.]+) nm", message):
+        flagged.setdefault(status, []).append(float(wl))
+    if not flagged:
+        return f"jerlov: {message}"
+    parts = [f"{status} at {_ranges(sorted(set(wls)))} nm" for status, wls in flagged.items()]
+    return f"jerlov: {quantity} of Jerlov {water_type} rests on values flagged " + "; ".join(parts)
+
+
 def resolve_source(water_type: str, source: str = "auto") -> str:
     check_choice(water_type, JERLOV_TYPES, name="Jerlov water type")
     check_choice(source, SOURCES, name="Jerlov source")
@@ -82,7 +111,7 @@ def jerlov_constituents(water_type: str, wavelength_nm: np.ndarray, *,
                               absorption_22c_per_m(np.clip(nodes, 360.0, None)))
     for warning in caught:
         if issubclass(warning.category, jerlov.ProvenanceWarning):
-            notes.append(f"jerlov: {warning.message}")
+            notes.append(_summarise_provenance(str(warning.message), water_type))
 
     missing = ~np.isfinite(a_src) | ~np.isfinite(b_src)
     if missing.any():
@@ -118,9 +147,10 @@ def jerlov_constituents(water_type: str, wavelength_nm: np.ndarray, *,
         slope, intercept = np.polyfit(np.log(nodes[fit]), np.log(np.maximum(bp[fit], 1e-12)), 1)
         b_ext = np.exp(intercept) * wl**slope
         b_out = np.where(beyond, b_ext, np.interp(wl, nodes, bp))
-        notes.append(f"{src_key}: above {top:g} nm constituents are modelled (absorption tapers to 0 "
-                     f"at {end:g} nm; particle scattering ~ lambda^{slope:.2f} fitted to "
-                     f"{top - 100:g}-{top:g} nm)")
+        absorption = (f"absorption tapers to 0 at {end:g} nm" if top < end else
+                      f"absorption 0, as Williamson & Hollins's model has none from {end:g} nm")
+        notes.append(f"{src_key}: above {top:g} nm constituents are modelled ({absorption}; particle "
+                     f"scattering ~ lambda^{slope:.2f} fitted to {top - 100:g}-{top:g} nm)")
     else:
         b_out = np.interp(wl, nodes, bp)
     return JerlovConstituents(water_type=water_type, source=src_key,

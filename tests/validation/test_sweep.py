@@ -564,16 +564,10 @@ def test_thesis_standin_on_the_smoke_spec(tmp_path):
     assert 'alt="thesis per-channel Spearman vs path"' in page
 
 
-def _estimator_available() -> bool:
-    try:
-        import estimator
-        return callable(getattr(estimator, "estimate", None)) and bool(getattr(estimator, "METHODS", ()))
-    except ImportError:
-        return False
+def test_a_missing_estimator_is_one_clear_error(tmp_path, monkeypatch):
+    import sys
 
-
-@pytest.mark.skipif(_estimator_available(), reason="the estimator is merged: nothing is missing")
-def test_a_missing_estimator_is_one_clear_error(tmp_path):
+    monkeypatch.setitem(sys.modules, "estimator", None)  # import estimator -> ImportError
     with pytest.raises(InputError, match="estimator.estimate is not available"):
         sw.run_sweep(_spec(tmp_path), tmp_path / "none", quiet=True)
 

@@ -590,8 +590,6 @@ def test_a_result_that_breaks_the_interface_stops_the_sweep(tmp_path, broken, ma
         sw.run_sweep(_spec(tmp_path, text), tmp_path / "broken", quiet=True, estimate=backend)
 
 
-@pytest.mark.skipif(not _estimator_available(),
-                    reason="estimator.estimate is not importable yet: the estimator branch is not merged")
 def test_end_to_end_with_the_real_estimator(tmp_path):
     import estimator
 

@@ -6,7 +6,8 @@
    * a converged reference for each integrator (beer-lambert 4096 spp; volpathmis 8192 spp,
      which is itself noisy: its variance, estimated from two halves, is subtracted from the
      measured errors so the reference's noise is not charged to the renders);
-   * beer-lambert at 8 spp, timed; volpathmis at the spp that takes the same time;
+   * beer-lambert at 128 spp (about a second), timed; volpathmis at the spp that takes the
+     same time (calibrated on its own timing, then checked);
    * MSE of each against its own reference (noise), relative to the mean squared signal,
      averaged over the 9 channels (3 images x RGB), over K repeats with different seeds.
    The ratio MSE(volpathmis) / MSE(beer-lambert) at equal time is the figure (goal >= 50).
@@ -63,17 +64,27 @@ def _relative_mse(img, ref, ref_var):
     return float(np.mean(err / (ref ** 2).mean(axis=(1, 2))))
 
 
-def efficiency(*, width=160, height=90, repeats=4, ref_spp=(4096, 8192), spp_bl=16, log=print):
+def efficiency(*, width=160, height=90, repeats=4, ref_spp=(4096, 8192), spp_bl=128, log=print,
+               cache_dir=None):
     from sim.render.render import render
 
     r = _resolved(width, height)
     out = {"width": width, "height": height, "scene": str(SCENE.name)}
     refs = {}
     for integ, spp in zip(("beer-lambert", "volpathmis"), ref_spp):
+        cached = None if cache_dir is None else Path(cache_dir) / f"reference_{integ}_{width}x{height}_{spp}.npz"
+        if cached is not None and cached.exists():
+            z = np.load(cached)
+            refs[integ] = (z["mean"], z["var"])
+            log(f"reference {integ}: {spp} spp from {cached}")
+            continue
         a, ta = _render(r, integ, spp // 2, 9001)
         b, tb = _render(r, integ, spp // 2, 9002)
         refs[integ] = ((a + b) / 2, (a - b) ** 2 / 4)  # mean and variance of the mean
         log(f"reference {integ}: {spp} spp in {ta + tb:.1f} s")
+        if cached is not None:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(cached, mean=refs[integ][0], var=refs[integ][1])
     # Warm the kernels (JIT compilation is not what we time).
     _render(r, "beer-lambert", spp_bl, 1)
     _render(r, "volpathmis", 16, 1)
@@ -93,6 +104,7 @@ def efficiency(*, width=160, height=90, repeats=4, ref_spp=(4096, 8192), spp_bl=
             mse[integ].append(_relative_mse(img, ref, ref_var))
             times[integ].append(t)
     bl, vp = float(np.median(mse["beer-lambert"])), float(np.median(mse["volpathmis"]))
+    eff = {k: 1.0 / (float(np.median(mse[k])) * float(np.median(times[k]))) for k in mse}
     ref_bl, ref_vp = refs["beer-lambert"][0], refs["volpathmis"][0]
     bias = ((ref_bl.mean(axis=(1, 2)) - ref_vp.mean(axis=(1, 2))) / ref_vp.mean(axis=(1, 2)))
     out.update({
@@ -101,6 +113,7 @@ def efficiency(*, width=160, height=90, repeats=4, ref_spp=(4096, 8192), spp_bl=
         "time_s_volpathmis": float(np.median(times["volpathmis"])),
         "relative_mse_beer_lambert": bl, "relative_mse_volpathmis": vp,
         "mse_ratio_volpathmis_over_beer_lambert": vp / bl if bl > 0 else float("inf"),
+        "efficiency_ratio_beer_lambert_over_volpathmis": eff["beer-lambert"] / eff["volpathmis"],
         "converged_beer_lambert_minus_volpathmis_relative": bias.round(4).tolist(),
         "images": list(r.responses.image_names),
     })
@@ -129,10 +142,10 @@ def main(argv=None):
     ap.add_argument("--out", default="out/bench", help="folder for bench_render.json")
     args = ap.parse_args(argv)
     if args.quick:
-        eff = efficiency(width=64, height=36, repeats=2, ref_spp=(512, 1024))
+        eff = efficiency(width=64, height=36, repeats=2, ref_spp=(512, 1024), spp_bl=32, cache_dir=args.out)
         hd = full_hd_pair(spp=4, repeats=1)
     else:
-        eff = efficiency()
+        eff = efficiency(cache_dir=args.out)
         hd = full_hd_pair()
     result = {"efficiency": eff, "full_hd_pair": hd}
     print()
@@ -141,7 +154,8 @@ def main(argv=None):
           f"MSE {eff['relative_mse_beer_lambert']:.3e}")
     print(f"  volpathmis   {eff['spp_volpathmis_equal_time']:>5} spp  {eff['time_s_volpathmis']:6.2f} s  "
           f"MSE {eff['relative_mse_volpathmis']:.3e}")
-    print(f"  ratio volpathmis / beer-lambert: {eff['mse_ratio_volpathmis_over_beer_lambert']:.1f} (goal >= 50)")
+    print(f"  ratio volpathmis / beer-lambert: {eff['mse_ratio_volpathmis_over_beer_lambert']:.1f} (goal >= 50); "
+          f"efficiency 1/(MSE t) ratio {eff['efficiency_ratio_beer_lambert_over_volpathmis']:.1f}")
     print(f"  converged beer-lambert vs volpathmis (relative, per image R,G,B): "
           f"{eff['converged_beer_lambert_minus_volpathmis_relative']}")
     print(f"1920x1080 pair with ground truth, beer-lambert {hd['spp']} spp: median {hd['median_s']:.1f} s (goal <= 30 s)")

@@ -42,6 +42,7 @@ import numpy as np
 
 from sim.errors import InputError, check_choice
 
+from . import _kernels
 from . import attenuation as att
 from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration,
                      check_pair, combine_status)
@@ -451,6 +452,34 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     return counts
 
 
+def _packed_uint8(setup_, t8: _Tables8, zt: tuple, *, min_snr: float, fused: tuple,
+                  pilot_m: float):
+    """The 8-bit tables packed for the compiled pass (:func:`estimator._kernels.bl_table`),
+    as float64, uint64 and float32 views of the same words."""
+    key = ("packed", id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
+    hit = _cache_get(key, setup_.model)
+    if hit is not None:
+        return hit
+    t = _kernels.bl_table(t8.path, zt)
+    t.setflags(write=False)
+    return _cache_put(key, setup_.model, (t.view(np.float64), t, t.view(np.float32)))
+
+
+def _run_uint8_jit(kern, u, f, setup_, *, min_snr, fused, bufs, pilot_m):
+    """:func:`_run_uint8` in one compiled pass (:mod:`estimator._kernels`): the same table
+    values, the same single-precision sums of the weights in the same order and the same
+    float64 steps of :func:`_fuse`. Returns the reason counts and the number of valid pixels."""
+    t8 = _tables_uint8(setup_, min_snr=min_snr)
+    zt = _weights_uint8(setup_, t8, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    tab = _packed_uint8(setup_, t8, zt, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    counts = np.zeros((3, _kernels.N_REASON_CODES), dtype=np.int64)
+    n_valid = kern.bl_u8(_kernels.flat(u), _kernels.flat(f), *tab,
+                         *(bufs[f"path_{c}_m"].reshape(-1) for c in CHANNELS),
+                         bufs["path_m"].reshape(-1), bufs["path_sigma_m"].reshape(-1),
+                         bufs["valid"].reshape(-1), counts)
+    return counts, int(n_valid)
+
+
 def _run_general(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     counts = np.zeros((3, 5), dtype=np.int64)
     shape = u.shape[:2]
@@ -501,7 +530,8 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
         raise InputError("channels must name at least one of red, green, blue")
     s = setup(u, meta=meta, **model_options)
     for cal, img, name in zip(s.calibration, (u, f), ("unfiltered", "filtered")):
-        cal.check_values(img, name=name)
+        if not (img.dtype == np.uint8 and cal.top >= 255):     # else no code can be too high
+            cal.check_values(img, name=name)
     notes = list(s.notes)
     relative = not all(c.exposure_known for c in s.calibration)
     fused = tuple(sorted(CHANNELS.index(c) for c in set(chans)))
@@ -518,14 +548,21 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
                          "as relative")
     pilot_m = pilot_path(u, f, s, min_snr=min_snr)
     bufs = _output_buffers(out, u.shape[:2])
-    if u.dtype == np.uint8:
+    kern = _kernels.get() if u.dtype == np.uint8 else None
+    n_valid = None
+    if kern is not None:
+        counts, n_valid = _run_uint8_jit(kern, u, f, s, min_snr=min_snr, fused=fused, bufs=bufs,
+                                         pilot_m=pilot_m)
+    elif u.dtype == np.uint8:
         counts = _run_uint8(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
     else:
         counts = _run_general(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
     masked = {f"{c}.{REASONS[code]}": int(counts[k, code]) for k, c in enumerate(CHANNELS)
               for code in REASONS}
     valid = bufs["valid"]
-    masked["no_usable_channel"] = int(valid.size - np.count_nonzero(valid))
+    if n_valid is None:
+        n_valid = int(np.count_nonzero(valid))
+    masked["no_usable_channel"] = int(valid.size - n_valid)
     extras = {}
     if segment:
         labels = segment_blue(u, f, calibration=s.calibration, model=s.model, min_snr=min_snr)

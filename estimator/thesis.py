@@ -55,6 +55,7 @@ import numpy as np
 
 from sim.errors import InputError, check_choice
 
+from . import _kernels
 from .inputs import CHANNELS, check_pair
 
 COEFFICIENTS = ("appendix", "table3", "corrected")
@@ -216,11 +217,16 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     div = _divisors(phi, sign)
     h, w = u.shape[:2]
     bufs = _output_buffers(out, (h, w))
-    if u.dtype == np.uint8:
-        limits, counted = _maps_uint8(u, f, div, bufs)
+    diff_out = None if out is None else out.get("difference")
+    kern = _kernels.get() if u.dtype == np.uint8 else None
+    if kern is not None:
+        limits, counted, diff = _maps_uint8_jit(kern, u, f, div, bufs, diff_out)
     else:
-        limits, counted = _maps_float(u, f, div, bufs)
-    diff = _difference(u, f, None if out is None else out.get("difference"))
+        if u.dtype == np.uint8:
+            limits, counted = _maps_uint8(u, f, div, bufs)
+        else:
+            limits, counted = _maps_float(u, f, div, bufs)
+        diff = _difference(u, f, diff_out)
     return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], diff,
                       phi, sign, counted, limits, None if counted is not None else (u, f))
 
@@ -294,8 +300,8 @@ def _scaled_table(div: float) -> np.ndarray:
 
 
 # Quiet NaNs whose payload says which infinity they stand for (the provisional tables).
-_NAN_PLUS_INF = np.uint64(0x7FF8000000000001)
-_NAN_MINUS_INF = np.uint64(0x7FF8000000000002)
+_NAN_PLUS_INF = np.uint64(_kernels.NAN_PLUS_INF)
+_NAN_MINUS_INF = np.uint64(_kernels.NAN_MINUS_INF)
 
 
 @lru_cache(maxsize=16)
@@ -411,6 +417,65 @@ def _maps_uint8(u, f, div, bufs):
             np.copyto(o, limits[c][0], where=bits == _NAN_MINUS_INF)
         _sum_rgb(bufs, r0, r1)
     return limits, None
+
+
+def _no_zeros_counted():
+    zero = {c: 0 for c in CHANNELS}
+    return {f"{c}.{s}": 0 for c in CHANNELS for s in ("+inf", "-inf")}, zero
+
+
+def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
+    """The 8-bit path in one compiled pass (:mod:`estimator._kernels`): the same table values
+    and the same sums as :func:`_maps_uint8`, the difference image written in the same pass.
+
+    No zero code anywhere (checked chunk by chunk inside the pass): done, limits found from
+    the maps on first use. Otherwise a second pass also finds the finite extremes of each
+    map, and the NaNs that stand for +-inf are then replaced in the chunks with a zero."""
+    h, w = u.shape[:2]
+    diff = _difference_buffer(u, diff_out)
+    work = diff if diff.flags.c_contiguous else np.empty(diff.shape, diff.dtype)
+    uc, fc, dc = _kernels.flat(u), _kernels.flat(f), work.reshape(-1)
+    prov = [_provisional_table(div[c]) for c in CHANNELS]
+    outs = [bufs[k].reshape(-1) for k in MAP_KEYS]
+    lohi = np.empty(6)
+    flags = np.zeros(_kernels.n_chunks(h * w), dtype=np.uint8)
+    pos = np.empty(min(h * w, _NAN_POSITIONS), dtype=np.int64)
+    first = kern.thesis_u8(uc, fc, *prov, *outs, dc, lohi, flags, pos, False)
+    if first < 0:
+        limits, counted = None, _no_zeros_counted()
+    else:
+        n_nan = kern.thesis_u8(uc, fc, *prov, *outs, dc, lohi, flags, pos, True)
+        found = [_exact_log_ratio(float(v), div[c]) for k, c in enumerate(CHANNELS)
+                 for v in (lohi[2 * k], lohi[2 * k + 1]) if np.isfinite(v)]
+        if not found:
+            if np.any((uc == 0) != (fc == 0)):
+                raise _no_finite_error()
+            limits = _limits(np.nan, np.nan, div)
+        else:
+            limits = _limits(min(found), max(found), div)
+        lim = np.array([limits[c][s] for c in CHANNELS for s in (0, 1)], dtype=np.float64)
+        bits = [o.view(np.uint64) for o in outs[:3]]
+        if n_nan <= pos.size:
+            kern.thesis_replace_at(*outs, *bits, pos[:n_nan], lim)
+        else:
+            kern.thesis_replace(*outs, *bits, flags, lim)
+        counted = None
+    if work is not diff:
+        np.copyto(diff, work)
+    return limits, counted, diff
+
+
+_NAN_POSITIONS = 1 << 16    # pixels with a NaN remembered for the replacement (else chunks)
+
+
+def _difference_buffer(u, out):
+    """out['difference'] checked (as :func:`_difference` does), or a new int16 array."""
+    if out is None:
+        return np.empty(u.shape, dtype=np.int16)
+    if not (isinstance(out, np.ndarray) and out.shape == u.shape and out.dtype == np.int16
+            and out.flags.writeable):
+        raise InputError(f"out['difference'] must be a writeable int16 array of shape {u.shape}")
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

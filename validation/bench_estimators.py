@@ -1,25 +1,33 @@
 """Speed of the estimators on a 1920 x 1080 8-bit pair, on one core.
 
-    python -m validation.bench_estimators [--repeats N] [--json PATH]
+    python -m validation.bench_estimators [--repeats N] [--json PATH] [--cpu N]
 
 The need (thesis, chapter II): an AUV at 1.5 m/s must sense, interpret and correct within a
 fraction of a second; a 60 frame/s video stream leaves 16.7 ms a frame. Targets: ``thesis`` and
 ``beer-lambert`` each <= 16 ms per 1920 x 1080 pair, >= 100x faster than a literal per-pixel
 loop port, and within 2x of a memory-bandwidth floor measured in the same run.
 
-What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.perf_counter``):
+What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.perf_counter``;
+minor page faults per call from ``getrusage``):
 
-* ``estimator.estimate(method, U, F, meta=meta)`` as a caller would run it: fresh output
-  arrays every call (their page faults included), and with ``out=`` buffers reused from frame
-  to frame, as a video loop would.
-* The floor: one pass that reads both inputs and writes every output the method returns
-  (``np.copyto`` / ``np.subtract`` of the input planes into the output arrays, cast to their
-  dtypes), fresh and reused. It is what any implementation must at least do in numpy.
+* ``estimator.estimate(method, U, F, meta=meta)`` as a caller would run it, two ways:
+  ``fresh``: new output arrays every call (the allocator may hand back pages the OS must fault
+  in and zero: that cost is counted, and the faults are reported), and ``reused``: ``out=``
+  buffers reused from frame to frame, as a video loop would. Each with the compiled kernels
+  (:mod:`estimator._kernels`, the default) and with the pure-numpy path
+  (``COLORSHIFT_JIT=0``), the latter being what the code did before the kernels.
+* The floors, fresh and reused: one pass that reads both inputs and writes every output the
+  method returns (same arrays, same dtypes), doing no arithmetic beyond a cast. ``compiled``:
+  one fused loop (numba, like the kernels); ``numpy``: ``np.copyto`` / ``np.subtract`` of the
+  input planes into the outputs. The ratio ``x floor`` is to the faster of the two in the
+  same mode (the stricter test).
 * The literal loop ports (below, in pure Python: per pixel and channel, as the MATLAB appendix
   reads and as a naive port of beer-lambert would be written), timed on a 96 x 54 crop and
   scaled by the pixel count (they take minutes at full size).
-* beer-lambert's set-up, once per camera/filter/water/sun (spectral tables, path model) and once
-  per exposure setting (the 8-bit look-up tables), reported apart: a video stream pays it once.
+* One-off costs, reported apart (a video stream pays them once): the kernels' JIT compilation
+  (first call on a 2 x 2 pair with an empty numba cache; later processes load the compiled
+  code from the on-disk cache), and beer-lambert's set-up, once per camera/filter/water/sun
+  (spectral tables, path model) and once per exposure setting (the 8-bit look-up tables).
 
 The pair: the thesis's first case (camera 8.3 m deep, a wall 2 m away, turned 25 deg) from the
 analytic model at 480 x 270, the linear images upsampled 4x (bicubic) and then put through the
@@ -28,21 +36,25 @@ the code statistics are those of a full-size frame. A second thesis case has 1 %
 filtered red codes at 0 (dark red-absorbing patches), which takes the appendix's replacement
 path.
 
-The process pins itself to one CPU (``os.sched_setaffinity``) and sets OMP/OpenBLAS/MKL to
-one thread before numpy is imported.
+The process pins itself to one CPU (``os.sched_setaffinity``: the least busy one over a short
+sample, or ``--cpu``) and sets OMP/OpenBLAS/MKL/numba to one thread before numpy is imported;
+the load average is printed before and after.
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+             "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
 import bisect  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+import resource  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
@@ -53,11 +65,58 @@ CROP = (54, 96)
 FRAME_MS = 16.0
 
 
-def pin_one_core() -> str:
+def fix_allocator() -> str:
+    """Make 'fresh' outputs cost the same in every case: glibc's malloc serves large blocks
+    with mmap and, by default, raises that threshold after the first free, after which some
+    calls get recycled pages and others fresh ones, depending on the order of earlier
+    allocations. Setting the threshold (128 KiB, glibc's initial value) fixes it: every new
+    output array is fresh memory whose pages the OS must fault in and zero, for the estimators
+    and the floors alike. A process that keeps glibc's default may see fresh calls nearly as
+    fast as reused ones, or not."""
     try:
-        cpu = min(os.sched_getaffinity(0))
+        import ctypes
+        libc = ctypes.CDLL("libc.so.6")
+        m_mmap_threshold = -3
+        if libc.mallopt(m_mmap_threshold, 128 * 1024) == 1:
+            return "glibc mmap threshold fixed at 128 KiB (every fresh output array is new pages)"
+        return "glibc mallopt refused: fresh-output figures depend on the allocator's history"
+    except (OSError, AttributeError) as exc:
+        return f"allocator not fixed ({exc}): fresh-output figures depend on its history"
+
+
+def _cpu_busy(sample_s: float = 0.3) -> dict:
+    """Fraction of time each CPU was busy over ``sample_s`` (from /proc/stat)."""
+    def read():
+        out = {}
+        with open("/proc/stat") as fh:
+            for line in fh:
+                name, *vals = line.split()
+                if name.startswith("cpu") and name != "cpu":
+                    v = [int(x) for x in vals]
+                    out[int(name[3:])] = (sum(v), v[3] + v[4])       # total, idle + iowait
+        return out
+    a = read()
+    time.sleep(sample_s)
+    b = read()
+    return {c: 1.0 - (b[c][1] - a[c][1]) / max(1, b[c][0] - a[c][0]) for c in a if c in b}
+
+
+def pin_one_core(cpu: int | None = None) -> str:
+    """Pin this process to one CPU: ``cpu``, else the least busy allowed one right now."""
+    try:
+        allowed = sorted(os.sched_getaffinity(0))
+        if cpu is None:
+            try:
+                busy = _cpu_busy()
+                cpu = min(allowed, key=lambda c: busy.get(c, 1.0))
+                why = f" (least busy of {allowed}: " + ", ".join(
+                    f"CPU {c} {100 * busy.get(c, 0):.0f} %" for c in allowed) + ")"
+            except OSError:
+                cpu, why = allowed[0], ""
+        else:
+            why = " (--cpu)"
         os.sched_setaffinity(0, {cpu})
-        return f"pinned to CPU {cpu}"
+        return f"pinned to CPU {cpu}{why}"
     except (AttributeError, OSError) as exc:   # not Linux
         return f"not pinned ({exc})"
 
@@ -91,39 +150,109 @@ def make_pair(seed: int = 0):
 def timeit(fn, repeats: int) -> dict:
     fn()
     times = []
+    faults0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults0
     t = np.array(times) * 1e3
-    return {"median_ms": float(np.median(t)), "min_ms": float(t.min()), "max_ms": float(t.max())}
+    return {"median_ms": float(np.median(t)), "min_ms": float(t.min()), "max_ms": float(t.max()),
+            "page_faults_per_call": faults / repeats}
 
 
 # ---------------------------------------------------------------------------------------------
 # Floors: one pass reading both inputs, writing every output once
 
+THESIS_KEYS = ("red", "green", "blue", "rgb")
+BL_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
+
+
+def thesis_buffers(h, w) -> dict:
+    out = {k: np.empty((h, w)) for k in THESIS_KEYS}
+    out["difference"] = np.empty((h, w, 3), np.int16)
+    return out
+
+
+def bl_buffers(h, w) -> dict:
+    out = {k: np.empty((h, w)) for k in BL_KEYS}
+    out["valid"] = np.empty((h, w), bool)
+    return out
+
 
 def floor_thesis(u, f, out=None):
+    """numpy: the four float64 maps from input planes, the int16 difference."""
     h, w = u.shape[:2]
-    o = out or {k: np.empty((h, w)) for k in ("red", "green", "blue", "rgb")}
+    o = out or {k: np.empty((h, w)) for k in THESIS_KEYS}
     for k, key in enumerate(("red", "green", "blue")):
         np.copyto(o[key], f[..., k])
     np.copyto(o["rgb"], u[..., 0])
     d = out["difference"] if out else None
-    return np.subtract(f, u, out=d, dtype=np.int16)
+    np.subtract(f, u, out=d, dtype=np.int16)
+    return o
 
 
 def floor_beer_lambert(u, f, out=None):
+    """numpy: the five float64 maps and the bool mask from input planes."""
     h, w = u.shape[:2]
-    keys = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
-    o = out or {k: np.empty((h, w)) for k in keys}
+    o = out or {k: np.empty((h, w)) for k in BL_KEYS}
     valid = out["valid"] if out else np.empty((h, w), bool)
     for k in range(3):
-        np.copyto(o[keys[2 + k]], f[..., k])
+        np.copyto(o[BL_KEYS[2 + k]], f[..., k])
     np.copyto(o["path_m"], u[..., 0])
     np.copyto(o["path_sigma_m"], u[..., 1])
     np.greater(u[..., 2], f[..., 2], out=valid)
     return o
+
+
+def compiled_floors():
+    """The same passes as one fused compiled loop each (numba, as the estimator's kernels), or
+    None without numba. Flat C-order arrays; no arithmetic beyond a cast."""
+    try:
+        import numba
+    except ImportError:
+        return None
+    jit = numba.njit(nogil=True, boundscheck=False)
+
+    @jit
+    def thesis(u, f, red, green, blue, rgb, diff):
+        for p in range(red.size):
+            q = 3 * p
+            u0, u1, u2, f0, f1, f2 = u[q], u[q + 1], u[q + 2], f[q], f[q + 1], f[q + 2]
+            red[p] = f0
+            green[p] = f1
+            blue[p] = f2
+            rgb[p] = u0
+            diff[q] = np.int16(f0) - np.int16(u0)
+            diff[q + 1] = np.int16(f1) - np.int16(u1)
+            diff[q + 2] = np.int16(f2) - np.int16(u2)
+
+    @jit
+    def beer_lambert(u, f, p0, p1, p2, path, sigma, valid):
+        for p in range(path.size):
+            q = 3 * p
+            p0[p] = f[q]
+            p1[p] = f[q + 1]
+            p2[p] = f[q + 2]
+            path[p] = u[q]
+            sigma[p] = u[q + 1]
+            valid[p] = u[q + 2] > f[q + 2]
+
+    def run_thesis(u, f, out=None):
+        h, w = u.shape[:2]
+        o = out or thesis_buffers(h, w)
+        thesis(u.reshape(-1), f.reshape(-1), *(o[k].reshape(-1) for k in THESIS_KEYS),
+               o["difference"].reshape(-1))
+        return o
+
+    def run_bl(u, f, out=None):
+        h, w = u.shape[:2]
+        o = out or bl_buffers(h, w)
+        beer_lambert(u.reshape(-1), f.reshape(-1), *(o[k].reshape(-1) for k in BL_KEYS),
+                     o["valid"].reshape(-1))
+        return o
+
+    return run_thesis, run_bl
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,34 +344,78 @@ def beer_lambert_loop(u, f, setup, *, min_snr=3.0, pilot_m=10.0):
 # ---------------------------------------------------------------------------------------------
 
 
-def run(repeats: int = 15) -> dict:
+class _jit_off:
+    """COLORSHIFT_JIT=0 inside the block: the pure-numpy paths."""
+
+    def __enter__(self):
+        self.old = os.environ.get("COLORSHIFT_JIT")
+        os.environ["COLORSHIFT_JIT"] = "0"
+
+    def __exit__(self, *exc):
+        if self.old is None:
+            os.environ.pop("COLORSHIFT_JIT", None)
+        else:
+            os.environ["COLORSHIFT_JIT"] = self.old
+
+
+def run(repeats: int = 15, cpu: int | None = None) -> dict:
     import estimator
+    from estimator import _kernels
     from estimator import beer_lambert as bl
 
-    pinned = pin_one_core()
+    load_before = os.getloadavg()
+    pinned = pin_one_core(cpu)
+    allocator = fix_allocator()
     t0 = time.perf_counter()
     u, f, meta = make_pair()
     t_pair = time.perf_counter() - t0
     h, w = u.shape[:2]
     rows = {}
+    jit = _kernels.enabled()
+
+    # one-off: JIT compilation (the numba cache directory is empty: see main)
+    jit_ms = {}
+    if jit:
+        u2, f2 = np.ascontiguousarray(u[:2, :2]), np.ascontiguousarray(f[:2, :2])
+        z2 = f2.copy()
+        z2[0, 0, 0] = 0
+        t0 = time.perf_counter()
+        estimator.estimate("thesis", u2, f2)
+        jit_ms["thesis (first call, 2x2 pair)"] = (time.perf_counter() - t0) * 1e3
+        t0 = time.perf_counter()
+        estimator.estimate("thesis", u2, z2)
+        jit_ms["thesis replacement kernel (first pair with a zero)"] = \
+            (time.perf_counter() - t0) * 1e3
+        with _jit_off():                      # the spectral set-up and 8-bit tables first
+            estimator.estimate("beer-lambert", u2, f2, meta=meta)
+        t0 = time.perf_counter()
+        estimator.estimate("beer-lambert", u2, f2, meta=meta)
+        jit_ms["beer-lambert (first call, 2x2 pair; with packing its tables)"] = \
+            (time.perf_counter() - t0) * 1e3
 
     # thesis
-    rows["thesis"] = timeit(lambda: estimator.estimate("thesis", u, f), repeats)
-    t_out = {k: np.empty((h, w)) for k in ("red", "green", "blue", "rgb")}
-    t_out["difference"] = np.empty((h, w, 3), np.int16)
-    rows["thesis, out= buffers"] = timeit(lambda: estimator.estimate("thesis", u, f, out=t_out),
-                                          repeats)
+    t_out = thesis_buffers(h, w)
     fz = f.copy()
     rng = np.random.default_rng(1)
     fz[..., 0][rng.random((h, w)) < 0.01] = 0
-    rows["thesis, 1 % zeros"] = timeit(lambda: estimator.estimate("thesis", u, fz), repeats)
-    rows["floor (thesis outputs)"] = timeit(lambda: floor_thesis(u, f), repeats)
-    rows["floor (thesis outputs), reused"] = timeit(lambda: floor_thesis(u, f, t_out), repeats)
+    rows["thesis, fresh"] = timeit(lambda: estimator.estimate("thesis", u, f), repeats)
+    rows["thesis, reused"] = timeit(lambda: estimator.estimate("thesis", u, f, out=t_out),
+                                    repeats)
+    rows["thesis, 1 % zeros, fresh"] = timeit(lambda: estimator.estimate("thesis", u, fz),
+                                              repeats)
+    rows["thesis, 1 % zeros, reused"] = timeit(
+        lambda: estimator.estimate("thesis", u, fz, out=t_out), repeats)
+    with _jit_off():
+        rows["thesis numpy path, fresh"] = timeit(lambda: estimator.estimate("thesis", u, f),
+                                                  repeats)
+        rows["thesis numpy path, reused"] = timeit(
+            lambda: estimator.estimate("thesis", u, f, out=t_out), repeats)
 
     # beer-lambert: set-up costs first, measured cold
     from estimator import attenuation as att
     att._TABLE_CACHE.clear()
     bl._MODEL_CACHE.clear()
+    bl._SETUP_CACHE.clear()
     bl._LUT_CACHE.clear()
     t0 = time.perf_counter()
     s = bl.setup(u, meta=meta)
@@ -250,15 +423,28 @@ def run(repeats: int = 15) -> dict:
     t0 = time.perf_counter()
     estimator.estimate("beer-lambert", u, f, meta=meta)
     t_first = time.perf_counter() - t0
-    rows["beer-lambert"] = timeit(lambda: estimator.estimate("beer-lambert", u, f, meta=meta),
-                                  repeats)
-    b_out = {k: np.empty((h, w)) for k in bl.MAP_KEYS}
-    b_out["valid"] = np.empty((h, w), bool)
-    rows["beer-lambert, out= buffers"] = timeit(
+    b_out = bl_buffers(h, w)
+    rows["beer-lambert, fresh"] = timeit(
+        lambda: estimator.estimate("beer-lambert", u, f, meta=meta), repeats)
+    rows["beer-lambert, reused"] = timeit(
         lambda: estimator.estimate("beer-lambert", u, f, meta=meta, out=b_out), repeats)
-    rows["floor (beer-lambert outputs)"] = timeit(lambda: floor_beer_lambert(u, f), repeats)
-    rows["floor (beer-lambert outputs), reused"] = timeit(lambda: floor_beer_lambert(u, f, b_out),
-                                                          repeats)
+    with _jit_off():
+        rows["beer-lambert numpy path, fresh"] = timeit(
+            lambda: estimator.estimate("beer-lambert", u, f, meta=meta), repeats)
+        rows["beer-lambert numpy path, reused"] = timeit(
+            lambda: estimator.estimate("beer-lambert", u, f, meta=meta, out=b_out), repeats)
+
+    # floors
+    cf = compiled_floors()
+    for name, fl_np, fl_c, bufs in (("thesis", floor_thesis, cf and cf[0], t_out),
+                                    ("beer-lambert", floor_beer_lambert, cf and cf[1], b_out)):
+        rows[f"floor {name}, numpy, fresh"] = timeit(lambda fl=fl_np: fl(u, f), repeats)
+        rows[f"floor {name}, numpy, reused"] = timeit(lambda fl=fl_np, b=bufs: fl(u, f, b),
+                                                      repeats)
+        if fl_c is not None:
+            rows[f"floor {name}, compiled, fresh"] = timeit(lambda fl=fl_c: fl(u, f), repeats)
+            rows[f"floor {name}, compiled, reused"] = timeit(
+                lambda fl=fl_c, b=bufs: fl(u, f, b), repeats)
 
     # literal loops on a crop, scaled
     ch, cw = CROP
@@ -268,7 +454,8 @@ def run(repeats: int = 15) -> dict:
     ref = thesis_loop(uc, fc)
     t_loop_thesis = (time.perf_counter() - t0) * scale * 1e3
     got = estimator.estimate("thesis", uc, fc)
-    assert np.allclose(ref[0], got.maps["red"], equal_nan=True, rtol=1e-12)   # same numbers
+    for a, key in zip(ref, THESIS_KEYS):   # the same numbers (math.log vs numpy's log: 1 ulp)
+        assert np.allclose(a, got.maps[key], equal_nan=True, rtol=1e-12, atol=0), key
     pilot = bl.pilot_path(uc, fc, s, min_snr=3.0)     # what the vectorised call uses on the crop
     t0 = time.perf_counter()
     ref_bl = beer_lambert_loop(uc, fc, s, pilot_m=pilot)
@@ -278,53 +465,98 @@ def run(repeats: int = 15) -> dict:
     rows["thesis, literal loop (scaled)"] = {"median_ms": t_loop_thesis}
     rows["beer-lambert, literal loop (scaled)"] = {"median_ms": t_loop_bl}
 
-    return {"rows": rows, "pinned": pinned, "shape": [h, w], "pair_seconds": t_pair,
+    return {"rows": rows, "pinned": pinned, "allocator": allocator, "shape": [h, w],
+            "pair_seconds": t_pair,
+            "jit": jit, "jit_first_call_ms": jit_ms,
             "beer_lambert_setup_ms": t_setup * 1e3, "beer_lambert_first_call_ms": t_first * 1e3,
             "loop_crop": list(CROP), "loop_scale": scale, "loop_beer_lambert_max_diff_m": agree,
-            "numpy": np.__version__, "python": sys.version.split()[0]}
+            "load_average_before": list(load_before), "load_average_after": list(os.getloadavg()),
+            "numpy": np.__version__, "numba": _numba_version(), "python": sys.version.split()[0]}
+
+
+def _numba_version():
+    try:
+        import numba
+        return numba.__version__
+    except ImportError:
+        return None
+
+
+def _floor_of(rows, method, mode):
+    """The faster (stricter) of the numpy and compiled floors for ``method`` in ``mode``."""
+    cands = [rows[k] for k in (f"floor {method}, numpy, {mode}", f"floor {method}, compiled, {mode}")
+             if k in rows]
+    return min(cands, key=lambda r: r["median_ms"])
+
+
+def verdicts(res: dict) -> dict:
+    """Per estimator row: median ms, x floor (same mode), x faster than the loop, targets met."""
+    r = res["rows"]
+    out = {}
+    for name, row in r.items():
+        if name.startswith("floor") or "literal loop" in name:
+            continue
+        method = "thesis" if name.startswith("thesis") else "beer-lambert"
+        mode = "reused" if name.endswith("reused") else "fresh"
+        med = row["median_ms"]
+        fl = _floor_of(r, method, mode)["median_ms"]
+        loop = r[f"{method}, literal loop (scaled)"]["median_ms"]
+        out[name] = {"median_ms": med, "x_floor": med / fl, "x_loop": loop / med,
+                     "le_16_ms": med <= FRAME_MS, "within_2x_floor": med <= 2 * fl,
+                     "ge_100x_loop": loop / med >= 100}
+    return out
 
 
 def report(res: dict) -> str:
     r = res["rows"]
+    v = verdicts(res)
+    la, lb = res["load_average_before"], res["load_average_after"]
     lines = [f"estimator speed, {res['shape'][1]}x{res['shape'][0]} uint8 pair, "
-             f"{res['pinned']}, numpy {res['numpy']}, python {res['python']}",
-             f"{'case':40s} {'median ms':>10s} {'min ms':>8s}  {'<=16 ms':>7s} "
-             f"{'x floor':>8s} {'x faster than loop':>19s}"]
-    pairs = {"thesis": ("floor (thesis outputs)", "thesis, literal loop (scaled)"),
-             "thesis, 1 % zeros": ("floor (thesis outputs)", "thesis, literal loop (scaled)"),
-             "thesis, out= buffers": ("floor (thesis outputs), reused",
-                                      "thesis, literal loop (scaled)"),
-             "beer-lambert": ("floor (beer-lambert outputs)", "beer-lambert, literal loop (scaled)"),
-             "beer-lambert, out= buffers": ("floor (beer-lambert outputs), reused",
-                                            "beer-lambert, literal loop (scaled)")}
+             f"{res['pinned']}; numpy {res['numpy']}, numba {res['numba']}, "
+             f"python {res['python']}; kernels {'on' if res['jit'] else 'OFF'}",
+             res["allocator"],
+             f"load average (1, 5, 15 min) before {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}, "
+             f"after {lb[0]:.2f} {lb[1]:.2f} {lb[2]:.2f}",
+             f"{'case':42s} {'median ms':>9s} {'min ms':>7s} {'faults':>7s}  {'<=16ms':>6s} "
+             f"{'x floor':>7s} {'x loop':>7s}"]
     for name, row in r.items():
         med = row["median_ms"]
-        mn = f"{row['min_ms']:8.2f}" if "min_ms" in row else " " * 8
-        if name in pairs:
-            fl, loop = pairs[name]
-            ok = "yes" if med <= FRAME_MS else "no"
-            extra = (f"  {ok:>7s} {med / r[fl]['median_ms']:8.2f} "
-                     f"{r[loop]['median_ms'] / med:19.0f}")
-        else:
-            extra = ""
-        lines.append(f"{name:40s} {med:10.2f} {mn}{extra}")
+        mn = f"{row['min_ms']:7.2f}" if "min_ms" in row else " " * 7
+        pf = f"{row['page_faults_per_call']:7.0f}" if "page_faults_per_call" in row else " " * 7
+        extra = ""
+        if name in v:
+            x = v[name]
+            extra = (f"  {'yes' if x['le_16_ms'] else 'no':>6s} {x['x_floor']:7.2f} "
+                     f"{x['x_loop']:7.0f}")
+        lines.append(f"{name:42s} {med:9.2f} {mn} {pf}{extra}")
+    lines.append("x floor: to the faster floor (numpy or compiled) in the same mode (fresh or "
+                 "reused outputs), measured in this run; faults: minor page faults per call")
+    for name, ms in res["jit_first_call_ms"].items():
+        lines.append(f"JIT, once per process with an empty numba cache: {name}: {ms:.0f} ms")
     lines.append(f"beer-lambert set-up (spectral tables + path model, once per optics): "
                  f"{res['beer_lambert_setup_ms']:.0f} ms; first call (adds the 8-bit tables, "
                  f"once per exposure): {res['beer_lambert_first_call_ms']:.0f} ms")
     lines.append(f"literal loops timed on a {res['loop_crop'][1]}x{res['loop_crop'][0]} crop and "
-                 f"scaled x{res['loop_scale']:.0f}; the beer-lambert loop agrees with the "
-                 f"vectorised code to {res['loop_beer_lambert_max_diff_m']:.2g} m")
+                 f"scaled x{res['loop_scale']:.0f}; the thesis loop agrees with the estimator to 1e-12 "
+                 f"(relative), the beer-lambert loop with the vectorised code to "
+                 f"{res['loop_beer_lambert_max_diff_m']:.2g} m")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=15, help="timed calls per case (default 15)")
+    ap.add_argument("--cpu", type=int, default=None, help="the CPU to pin to (default: the "
+                    "least busy one)")
     ap.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = ap.parse_args(argv)
-    res = run(repeats=max(1, args.repeats))
+    with tempfile.TemporaryDirectory(prefix="colorshift-numba-") as cache:
+        # an empty cache: the first calls below pay (and report) the real compilation
+        os.environ["NUMBA_CACHE_DIR"] = cache
+        res = run(repeats=max(1, args.repeats), cpu=args.cpu)
     print(report(res))
     if args.json:
+        res["verdicts"] = verdicts(res)
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2)
     return 0

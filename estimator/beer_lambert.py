@@ -31,7 +31,10 @@ that sets the sun/sky balance; the sky's extra path below the surface uses the c
 as the object's (``depth_hint_m``). Each is a source of error the validation harness measures.
 
 Speed: for 8-bit pairs every per-channel quantity is a function of the two codes only, so it is
-tabulated once per calibration over the 65536 code pairs and looked up per pixel.
+tabulated once per calibration over the 65536 code pairs and looked up per pixel, in one
+compiled pass (:mod:`estimator._kernels`, numba) that writes every map once; without numba, or
+with ``COLORSHIFT_JIT=0``, numpy does the same look-ups in row blocks (the same bits, about 3
+times slower). For video, pass ``out=`` buffers and reuse them (docs/estimators.md, Speed).
 """
 
 from __future__ import annotations
@@ -510,7 +513,10 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
 
     Options: ``min_snr`` (noise floor, default 3), ``channels`` combined (default all three),
     ``segment`` (mask open water and sand, :func:`segment_blue`), ``crop`` (as the thesis),
-    ``out`` (preallocated maps, for frame loops), and for the model ``camera``,
+    ``out`` (preallocated H x W C-contiguous float64 maps under the keys of :data:`MAP_KEYS`
+    and a bool ``valid``, overwritten and returned: reusing them from frame to frame is the
+    real-time mode, as new 1920 x 1080 maps cost more than 16 ms in page faults alone), and
+    for the model ``camera``,
     ``lens_filter``, ``water``, ``illumination``, ``kind`` ("processed"/"radiance"),
     ``encoding``, ``bit_depth``, ``exposure_scales`` (unfiltered, filtered),
     ``white_balance_gains``, ``normal``, ``depth_hint_m``, ``attenuation``, ``reflectance``,

@@ -41,12 +41,19 @@ Where the appendix and the text disagree (the appendix wins by default):
   appendix replaces exactly the infinities, by the extreme finite values.
 
 Speed: for 8-bit images each channel's map is a look-up in a 65536-entry table of
-``log(f/u)/(-phi)`` indexed by ``f * 256 + u``, in row blocks that stay in cache; the values are
-the same doubles the formula gives.
+``log(f/u)/(-phi)`` indexed by ``f * 256 + u``; the values are the same doubles the formula
+gives. One compiled pass (:mod:`estimator._kernels`, numba) reads both images once and writes
+the four maps and the difference image once; a pair with a zero code takes a second pass that
+also finds the finite extremes, then the infinities (NaNs whose payload remembers which) are
+replaced where they are. Without numba, or with ``COLORSHIFT_JIT=0``, the same tables are used
+by numpy in row blocks that stay in cache: the same bits, 2-3 times slower. For video, pass
+``out=`` buffers and reuse them from frame to frame: new 1920 x 1080 float64 maps cost about
+as much in page faults as the whole computation (docs/estimators.md, Speed).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -208,8 +215,9 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     ``"appendix"`` (default, log(F/U)/(-phi)) or ``"equation"`` (eq. 3.2). ``crop``: cut the
     filtered image to the unfiltered one's size, as the appendix did silently. ``out``: optional
     preallocated H x W float64 C-contiguous arrays for ``red``, ``green``, ``blue``, ``rgb``
-    and an H x W x 3 array for ``difference`` (for frame loops); they are overwritten and
-    returned.
+    and an H x W x 3 array for ``difference`` (int16 for 8-bit input); they are overwritten
+    and returned. Reusing them from frame to frame is the real-time mode: at 1920 x 1080 it
+    saves the page faults of ~80 MB of new arrays a frame, which alone exceed 16 ms.
     """
     check_choice(sign, SIGNS, name="thesis sign")
     u, f = check_pair(unfiltered, filtered, crop=crop)
@@ -439,7 +447,7 @@ def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
     outs = [bufs[k].reshape(-1) for k in MAP_KEYS]
     lohi = np.empty(6)
     flags = np.zeros(_kernels.n_chunks(h * w), dtype=np.uint8)
-    pos = np.empty(min(h * w, _NAN_POSITIONS), dtype=np.int64)
+    pos = _positions()
     first = kern.thesis_u8(uc, fc, *prov, *outs, dc, lohi, flags, pos, False)
     if first < 0:
         limits, counted = None, _no_zeros_counted()
@@ -466,6 +474,16 @@ def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
 
 
 _NAN_POSITIONS = 1 << 16    # pixels with a NaN remembered for the replacement (else chunks)
+_SCRATCH = threading.local()
+
+
+def _positions() -> np.ndarray:
+    """This thread's scratch array for the positions of NaN pixels (kept: no page faults a
+    frame; one per thread, as the kernels release the GIL)."""
+    pos = getattr(_SCRATCH, "pos", None)
+    if pos is None or pos.size != _NAN_POSITIONS:
+        pos = _SCRATCH.pos = np.empty(_NAN_POSITIONS, dtype=np.int64)
+    return pos
 
 
 def _difference_buffer(u, out):
@@ -482,17 +500,36 @@ def _difference_buffer(u, out):
 # The uniform entry point
 
 
+def _valid_buffer(v, shape):
+    if v is None:
+        return np.empty(shape, dtype=bool)
+    if not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
+            and v.flags.writeable):
+        raise InputError(f"out['valid'] must be a writeable bool array of shape {shape}")
+    return v
+
+
 def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str = "appendix",
         crop: bool = False, channel: str = "red", out: dict | None = None):
     """:func:`estimate` as an :class:`~estimator.result.EstimateResult` (primary: ``channel``,
-    the red map by default: "the analysis focuses on the R matrices")."""
+    the red map by default: "the analysis focuses on the R matrices"). ``out`` as for
+    :func:`estimate`, and optionally ``out["valid"]``, an H x W bool array for the mask."""
     from .result import EstimateResult
 
     check_choice(channel, MAP_KEYS, name="thesis primary map")
-    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop, out=out)
+    v_out = None if out is None else out.get("valid")
+    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop,
+                 out=None if out is None else {k: a for k, a in out.items() if k != "valid"})
     maps = {k: m[k] for k in MAP_KEYS}
     prim = maps[channel]
-    valid = ~np.isnan(prim)
+    valid = _valid_buffer(v_out, prim.shape)
+    if m.counted is not None and not any(m.counted[1].values()):
+        valid.fill(True)                 # no 0/0 anywhere (counted in the pass): no NaN
+        n_nan = 0
+    else:
+        np.isnan(prim, out=valid)
+        np.logical_not(valid, out=valid)
+        n_nan = int(prim.size - np.count_nonzero(valid))
     sense = -1 if sign == "appendix" else 1
     phi_txt = ", ".join(f"{c} {m.phi_per_m[c]:.5g}" for c in CHANNELS)
     notes = (
@@ -508,6 +545,6 @@ def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str =
     info = {"phi_per_m": m.phi_per_m, "sign": sign,
             "coefficients": coefficients if isinstance(coefficients, str) else "custom"}
     return EstimateResult("thesis", maps, channel, sense, valid,
-                          {"zero_over_zero": int(prim.size - np.count_nonzero(valid))},
+                          {"zero_over_zero": n_nan},
                           "relative", notes, info,
                           {"difference": m.difference, "thesis_maps": m})

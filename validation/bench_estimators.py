@@ -11,11 +11,11 @@ What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.per
 minor page faults per call from ``getrusage``):
 
 * ``estimator.estimate(method, U, F, meta=meta)`` as a caller would run it, two ways:
-  ``fresh``: new output arrays every call (the allocator may hand back pages the OS must fault
-  in and zero: that cost is counted, and the faults are reported), and ``reused``: ``out=``
-  buffers reused from frame to frame, as a video loop would. Each with the compiled kernels
-  (:mod:`estimator._kernels`, the default) and with the pure-numpy path
-  (``COLORSHIFT_JIT=0``), the latter being what the code did before the kernels.
+  ``fresh``: new output arrays every call, whose pages the OS must fault in and zero (the
+  allocator is set so that this holds for every call, see :func:`fix_allocator`; the faults
+  are reported), and ``reused``: every output in ``out=`` buffers reused from frame to frame,
+  as a video loop would. Each with the compiled kernels (:mod:`estimator._kernels`, the
+  default) and with the pure-numpy path (``COLORSHIFT_JIT=0``, what runs without numba).
 * The floors, fresh and reused: one pass that reads both inputs and writes every output the
   method returns (same arrays, same dtypes), doing no arithmetic beyond a cast. ``compiled``:
   one fused loop (numba, like the kernels); ``numpy``: ``np.copyto`` / ``np.subtract`` of the
@@ -171,6 +171,7 @@ BL_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m"
 def thesis_buffers(h, w) -> dict:
     out = {k: np.empty((h, w)) for k in THESIS_KEYS}
     out["difference"] = np.empty((h, w, 3), np.int16)
+    out["valid"] = np.empty((h, w), bool)
     return out
 
 
@@ -181,27 +182,26 @@ def bl_buffers(h, w) -> dict:
 
 
 def floor_thesis(u, f, out=None):
-    """numpy: the four float64 maps from input planes, the int16 difference."""
+    """numpy: the four float64 maps from input planes, the int16 difference, the bool mask."""
     h, w = u.shape[:2]
-    o = out or {k: np.empty((h, w)) for k in THESIS_KEYS}
+    o = out or thesis_buffers(h, w)
     for k, key in enumerate(("red", "green", "blue")):
         np.copyto(o[key], f[..., k])
     np.copyto(o["rgb"], u[..., 0])
-    d = out["difference"] if out else None
-    np.subtract(f, u, out=d, dtype=np.int16)
+    np.subtract(f, u, out=o["difference"], dtype=np.int16)
+    np.greater(u[..., 1], f[..., 1], out=o["valid"])
     return o
 
 
 def floor_beer_lambert(u, f, out=None):
     """numpy: the five float64 maps and the bool mask from input planes."""
     h, w = u.shape[:2]
-    o = out or {k: np.empty((h, w)) for k in BL_KEYS}
-    valid = out["valid"] if out else np.empty((h, w), bool)
+    o = out or bl_buffers(h, w)
     for k in range(3):
         np.copyto(o[BL_KEYS[2 + k]], f[..., k])
     np.copyto(o["path_m"], u[..., 0])
     np.copyto(o["path_sigma_m"], u[..., 1])
-    np.greater(u[..., 2], f[..., 2], out=valid)
+    np.greater(u[..., 2], f[..., 2], out=o["valid"])
     return o
 
 
@@ -215,7 +215,7 @@ def compiled_floors():
     jit = numba.njit(nogil=True, boundscheck=False)
 
     @jit
-    def thesis(u, f, red, green, blue, rgb, diff):
+    def thesis(u, f, red, green, blue, rgb, diff, valid):
         for p in range(red.size):
             q = 3 * p
             u0, u1, u2, f0, f1, f2 = u[q], u[q + 1], u[q + 2], f[q], f[q + 1], f[q + 2]
@@ -226,6 +226,7 @@ def compiled_floors():
             diff[q] = np.int16(f0) - np.int16(u0)
             diff[q + 1] = np.int16(f1) - np.int16(u1)
             diff[q + 2] = np.int16(f2) - np.int16(u2)
+            valid[p] = u1 > f1
 
     @jit
     def beer_lambert(u, f, p0, p1, p2, path, sigma, valid):
@@ -242,7 +243,7 @@ def compiled_floors():
         h, w = u.shape[:2]
         o = out or thesis_buffers(h, w)
         thesis(u.reshape(-1), f.reshape(-1), *(o[k].reshape(-1) for k in THESIS_KEYS),
-               o["difference"].reshape(-1))
+               o["difference"].reshape(-1), o["valid"].reshape(-1))
         return o
 
     def run_bl(u, f, out=None):

@@ -213,3 +213,19 @@ def test_beer_lambert_kernel_counts_across_chunks_and_reused_buffers(jit, rng):
         _same_bl(jit(True, estimator.estimate, "beer-lambert", u, f, meta=p.meta, out=out), ref)
     fv = np.ascontiguousarray(f[:, ::-1])[:, ::-1]
     _same_bl(jit(True, estimator.estimate, "beer-lambert", u, fv, meta=p.meta), ref)
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_thesis_entry_point_valid_mask_and_buffer(jit, rng, on):
+    u, f = _codes(rng, (20, 30), zeros=False)
+    out = {"valid": np.zeros((20, 30), bool)}
+    r = jit(on, estimator.estimate, "thesis", u, f, out=out)
+    assert r.valid is out["valid"] and r.valid.all() and r.masked["zero_over_zero"] == 0
+    u[3, 4] = f[3, 4] = 0                               # 0/0 in every channel
+    u[5, 6, 0] = 0                                      # an infinity: replaced, still valid
+    for channel in ("red", "rgb"):
+        r = jit(on, estimator.estimate, "thesis", u, f, out=out, channel=channel)
+        assert r.valid is out["valid"] and r.masked["zero_over_zero"] == 1
+        assert not r.valid[3, 4] and np.count_nonzero(~r.valid) == 1
+    with pytest.raises(InputError, match="out\\['valid'\\]"):
+        jit(on, estimator.estimate, "thesis", u, f, out={"valid": np.zeros((20, 30))})

@@ -295,22 +295,28 @@ def _build(numba, *, cache: bool):
                                         bl_chunk))
 
 
-def bl_table(paths, zs) -> np.ndarray:
+def bl_base_table(paths) -> np.ndarray:
+    """The part of :func:`bl_table` that depends on the paths only (z words zero)."""
+    t = np.zeros((3, 65536, 4), dtype=np.uint64)
+    for k in range(3):
+        t.view(np.float64)[k, :, 0] = paths[k]
+        code = paths[k].view(np.uint64) - np.uint64(NAN_REASON_BASE)
+        isreason = np.isnan(paths[k]) & (code >= 1) & (code < N_REASON_CODES)
+        inc = np.left_shift(np.uint64(1), np.uint64(12) * (np.where(isreason, code, 1) - 1))
+        t[k, :, 1] = np.where(isreason, inc, np.uint64(0))
+    return t.reshape(-1)
+
+
+def bl_table(paths, zs, base=None) -> np.ndarray:
     """beer-lambert's 8-bit tables packed for :func:`bl_u8`: for channel k and code pair
     ``idx = f * 256 + u``, entry ``k * 65536 + idx`` is four 8-byte words: the path (float64,
     NaN with the reason code in its payload where unusable), the packed reason increment
     (uint64, ``1 << 12 (code - 1)``, 0 where usable), (w P, w) as two float32 (-0.0 for a
-    channel not fused, ``zs[k] is None``) and padding: one cache line serves a look-up."""
-    t = np.zeros((3, 65536, 4), dtype=np.uint64)
-    t_f = t.view(np.float64)
+    channel not fused, ``zs[k] is None``) and padding: one cache line serves a look-up.
+    ``base``: :func:`bl_base_table` of the same paths, if at hand."""
+    t = (bl_base_table(paths) if base is None else base).copy().reshape(3, 65536, 4)
     t_z = t.view(np.float32).reshape(3, 65536, 8)
     for k in range(3):
-        t_f[k, :, 0] = paths[k]
-        bits = paths[k].view(np.uint64)
-        code = bits - np.uint64(NAN_REASON_BASE)
-        isreason = np.isnan(paths[k]) & (code >= 1) & (code < N_REASON_CODES)
-        inc = np.left_shift(np.uint64(1), np.uint64(12) * (np.where(isreason, code, 1) - 1))
-        t[k, :, 1] = np.where(isreason, inc, np.uint64(0))
         if zs[k] is None:
             t_z[k, :, 4:6] = np.float32(-0.0)
         else:

@@ -463,7 +463,11 @@ def _packed_uint8(setup_, t8: _Tables8, zt: tuple, *, min_snr: float, fused: tup
     hit = _cache_get(key, setup_.model)
     if hit is not None:
         return hit
-    t = _kernels.bl_table(t8.path, zt)
+    base_key = ("packed-base", id(setup_.model), setup_.calibration, float(min_snr))
+    base = _cache_get(base_key, setup_.model)
+    if base is None:
+        base = _cache_put(base_key, setup_.model, _kernels.bl_base_table(t8.path))
+    t = _kernels.bl_table(t8.path, zt, base)
     t.setflags(write=False)
     return _cache_put(key, setup_.model, (t.view(np.float64), t, t.view(np.float32)))
 

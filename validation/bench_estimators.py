@@ -21,6 +21,8 @@ minor page faults per call from ``getrusage``):
   one fused loop (numba, like the kernels); ``numpy``: ``np.copyto`` / ``np.subtract`` of the
   input planes into the outputs. The ratio ``x floor`` is to the faster of the two in the
   same mode (the stricter test).
+* What fresh outputs cost by themselves: allocating the method's output arrays and filling
+  each once (``ndarray.fill``), reading no input.
 * The literal loop ports (below, in pure Python: per pixel and channel, as the MATLAB appendix
   reads and as a naive port of beer-lambert would be written), timed on a 96 x 54 crop and
   scaled by the pixel count (they take minutes at full size).
@@ -437,6 +439,10 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
 
     # floors
     cf = compiled_floors()
+    for name, make in (("thesis", thesis_buffers), ("beer-lambert", bl_buffers)):
+        # the price of fresh outputs alone: allocate them and write each byte once
+        rows[f"fresh {name} outputs: allocate + fill only"] = timeit(
+            lambda mk=make: [a.fill(0) for a in mk(h, w).values()], repeats)
     for name, fl_np, fl_c, bufs in (("thesis", floor_thesis, cf and cf[0], t_out),
                                     ("beer-lambert", floor_beer_lambert, cf and cf[1], b_out)):
         rows[f"floor {name}, numpy, fresh"] = timeit(lambda fl=fl_np: fl(u, f), repeats)
@@ -495,7 +501,7 @@ def verdicts(res: dict) -> dict:
     r = res["rows"]
     out = {}
     for name, row in r.items():
-        if name.startswith("floor") or "literal loop" in name:
+        if name.startswith(("floor", "fresh ")) or "literal loop" in name:
             continue
         method = "thesis" if name.startswith("thesis") else "beer-lambert"
         mode = "reused" if name.endswith("reused") else "fresh"

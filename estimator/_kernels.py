@@ -223,13 +223,15 @@ def _build(numba, *, cache: bool):
                                      bits_r[p0:p1], bits_g[p0:p1], bits_b[p0:p1], lim)
 
     @jit
-    def bl_chunk(u, f, tab, tab_u, tab_z, p0, p1, p2, path, sigma, valid, counts, zr, zi):
+    def bl_chunk(u, f, tab, tab_u, tab_z, p0, p1, p2, path, sigma, valid, counts):
         n = path.size
         # reasons, without branches (a third of the pixels may be masked, in no predictable
         # order): packed counters, 12 bits a code, emptied every chunk (CHUNK < 4096)
         n0 = np.uint64(0)
         n1 = np.uint64(0)
         n2 = np.uint64(0)
+        one = np.float32(1.0)
+        nvalid = 0
         for p in range(n):
             q = 3 * p
             e0 = 4 * ((np.intp(f[q]) << 8) | np.intp(u[q]))
@@ -241,23 +243,20 @@ def _build(numba, *, cache: bool):
             n0 += tab_u[e0 + 1]
             n1 += tab_u[e1 + 1]
             n2 += tab_u[e2 + 1]
-            zr[p] = ((np.float32(-0.0) + tab_z[2 * e0 + 4]) + tab_z[2 * e1 + 4]) + tab_z[2 * e2 + 4]
-            zi[p] = ((np.float32(-0.0) + tab_z[2 * e0 + 5]) + tab_z[2 * e1 + 5]) + tab_z[2 * e2 + 5]
+            zr = ((np.float32(-0.0) + tab_z[2 * e0 + 4]) + tab_z[2 * e1 + 4]) + tab_z[2 * e2 + 4]
+            zi = ((np.float32(-0.0) + tab_z[2 * e0 + 5]) + tab_z[2 * e1 + 5]) + tab_z[2 * e2 + 5]
+            # the divider works beside the load and store ports: one loop, no second pass
+            s = np.sqrt(np.float64(one / zi))                 # NaN where the sum < 0
+            path[p] = (np.float64(zr) * s) * s
+            sigma[p] = s
+            ok = zi > np.float32(0.0)
+            valid[p] = ok
+            nvalid += ok
         for code in range(1, N_REASON_CODES):
             sh = np.uint64(12 * (code - 1))
             counts[0, code] += np.intp((n0 >> sh) & np.uint64(0xFFF))
             counts[1, code] += np.intp((n1 >> sh) & np.uint64(0xFFF))
             counts[2, code] += np.intp((n2 >> sh) & np.uint64(0xFFF))
-        one = np.float32(1.0)
-        for p in range(n):
-            s = np.sqrt(np.float64(one / zi[p]))            # NaN where the sum < 0
-            path[p] = (np.float64(zr[p]) * s) * s
-            sigma[p] = s
-        nvalid = 0
-        for p in range(n):
-            ok = zi[p] > np.float32(0.0)
-            valid[p] = ok
-            nvalid += ok
         return nvalid
 
     @jit
@@ -272,18 +271,15 @@ def _build(numba, *, cache: bool):
         As the numpy path: z = the sum over the fused channels, in channel order, of (w P, w)
         in single precision (a channel not fused adds -0.0, which changes no sum), sigma =
         sqrt(float64(1f / w)), path = float64(w P) * sigma * sigma, valid = w > 0 (the sum of
-        weights is negative when no channel was usable). Per chunk of CHUNK pixels: the
-        look-ups (scalar), then the arithmetic on the chunk's sums (vectorised)."""
+        weights is negative when no channel was usable). In chunks of CHUNK pixels (the
+        reason counters)."""
         n = path.size
         nvalid = 0
-        zr = np.empty(CHUNK, dtype=np.float32)
-        zi = np.empty(CHUNK, dtype=np.float32)
         for c0 in range(0, n, CHUNK):
             c1 = min(n, c0 + CHUNK)
-            m = c1 - c0
             nvalid += bl_chunk(u[3 * c0:3 * c1], f[3 * c0:3 * c1], tab, tab_u, tab_z,
                                p0[c0:c1], p1[c0:c1], p2[c0:c1], path[c0:c1], sigma[c0:c1],
-                               valid[c0:c1], counts, zr[:m], zi[:m])
+                               valid[c0:c1], counts)
         return nvalid
 
     return SimpleNamespace(thesis_u8=thesis_u8, thesis_replace=thesis_replace,

@@ -75,13 +75,20 @@ def _build(numba, *, cache: bool):
         return m == 0
 
     @jit
-    def thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff):
+    def thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff, seen, mark):
         q = 3 * p
         u0, u1, u2 = u[q], u[q + 1], u[q + 2]
         f0, f1, f2 = f[q], f[q + 1], f[q + 2]
-        r = tr[(np.intp(f0) << 8) | np.intp(u0)]
-        g = tg[(np.intp(f1) << 8) | np.intp(u1)]
-        b = tb[(np.intp(f2) << 8) | np.intp(u2)]
+        i0 = (np.intp(f0) << 8) | np.intp(u0)
+        i1 = (np.intp(f1) << 8) | np.intp(u1)
+        i2 = (np.intp(f2) << 8) | np.intp(u2)
+        r = tr[i0]
+        g = tg[i1]
+        b = tb[i2]
+        if mark:                                         # which code pairs occur
+            seen[i0] = 1
+            seen[i1] = 1
+            seen[i2] = 1
         red[p] = r
         green[p] = g
         blue[p] = b
@@ -92,95 +99,53 @@ def _build(numba, *, cache: bool):
         return r, g, b
 
     @jit
-    def thesis_chunk(u, f, tr, tg, tb, red, green, blue, rgb, diff):
+    def thesis_chunk(u, f, tr, tg, tb, red, green, blue, rgb, diff, seen):
         for p in range(red.size):
-            thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff)
+            thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff, seen, False)
 
     @jit
-    def thesis_chunk_extremes(u, f, tr, tg, tb, red, green, blue, rgb, diff, acc, pos, k, p0):
-        # acc: (2, 6) running (min, max) per channel, for even and odd pixels (two sets
-        # halve the dependency chains); a NaN never compares, so it is skipped. Pixels with a
-        # NaN in any channel: pos[k] = p0 + p while there is room; returns the new k.
-        a0, a1, a2, a3, a4, a5 = acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3], acc[0, 4], acc[0, 5]
-        b0, b1, b2, b3, b4, b5 = acc[1, 0], acc[1, 1], acc[1, 2], acc[1, 3], acc[1, 4], acc[1, 5]
-        n = red.size
-        for p in range(0, n - 1, 2):
-            r, g, b = thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff)
+    def thesis_chunk_marked(u, f, tr, tg, tb, red, green, blue, rgb, diff, seen, pos, k, p0):
+        # as thesis_chunk, and: seen[f * 256 + u] = 1 for every pixel-channel; the pixels with
+        # a NaN in any channel go to pos[k], pos[k + 1], ... (pixel p0 + p) while there is
+        # room; returns the new k
+        for p in range(red.size):
+            r, g, b = thesis_pixel(u, f, p, tr, tg, tb, red, green, blue, rgb, diff, seen, True)
             if (r != r) or (g != g) or (b != b):
                 if k < pos.size:
                     pos[k] = p0 + p
                 k += 1
-            a0 = r if r < a0 else a0
-            a1 = r if r > a1 else a1
-            a2 = g if g < a2 else a2
-            a3 = g if g > a3 else a3
-            a4 = b if b < a4 else a4
-            a5 = b if b > a5 else a5
-            r, g, b = thesis_pixel(u, f, p + 1, tr, tg, tb, red, green, blue, rgb, diff)
-            if (r != r) or (g != g) or (b != b):
-                if k < pos.size:
-                    pos[k] = p0 + p + 1
-                k += 1
-            b0 = r if r < b0 else b0
-            b1 = r if r > b1 else b1
-            b2 = g if g < b2 else b2
-            b3 = g if g > b3 else b3
-            b4 = b if b < b4 else b4
-            b5 = b if b > b5 else b5
-        if n % 2:
-            r, g, b = thesis_pixel(u, f, n - 1, tr, tg, tb, red, green, blue, rgb, diff)
-            if (r != r) or (g != g) or (b != b):
-                if k < pos.size:
-                    pos[k] = p0 + n - 1
-                k += 1
-            a0 = r if r < a0 else a0
-            a1 = r if r > a1 else a1
-            a2 = g if g < a2 else a2
-            a3 = g if g > a3 else a3
-            a4 = b if b < a4 else a4
-            a5 = b if b > a5 else a5
-        acc[0, 0], acc[0, 1], acc[0, 2], acc[0, 3], acc[0, 4], acc[0, 5] = a0, a1, a2, a3, a4, a5
-        acc[1, 0], acc[1, 1], acc[1, 2], acc[1, 3], acc[1, 4], acc[1, 5] = b0, b1, b2, b3, b4, b5
         return k
 
     @jit
-    def thesis_u8(u, f, tr, tg, tb, red, green, blue, rgb, diff, lohi, flags, pos, extremes):
+    def thesis_u8(u, f, tr, tg, tb, red, green, blue, rgb, diff, seen, flags, pos, marked):
         """All arrays flat (C order): u, f (3N,) uint8; tr, tg, tb (65536,) provisional
-        tables; red, green, blue, rgb (N,) float64; diff (3N,) int16; lohi (6,) float64;
-        flags (ceil(N / CHUNK),) uint8; pos (any size,) int64.
+        tables; red, green, blue, rgb (N,) float64; diff (3N,) int16; seen (65536,) uint8,
+        zero; flags (ceil(N / CHUNK),) uint8; pos (any size,) int64.
 
-        extremes False: stops at the first chunk of CHUNK pixels with a zero code and
-        returns its number (the caller then runs again with extremes True); -1 if none.
-        extremes True: every chunk; flags[c] = 1 where chunk c has a zero code; lohi = (min,
-        max) of the finite (non-NaN) red, green and blue values; pos[:k] = the pixels with a
-        NaN in any channel, when k, the number returned, is <= pos.size (else they are in the
-        flagged chunks)."""
+        marked False: stops at the first chunk of CHUNK pixels with a zero code and returns
+        its number (the caller then runs again with marked True); -1 if there is none.
+        marked True: every chunk; seen[f * 256 + u] = 1 for every code pair that occurs in
+        any channel (the appendix's min and max are over the finite values of all three
+        channels: those of these pairs); flags[c] = 1 where chunk c has a zero code; pos[:k]
+        = the pixels with a NaN in any channel, when k, the number returned, is <= pos.size
+        (else they are in the flagged chunks)."""
         n = red.size
-        acc = np.empty((2, 6))
-        for k in range(6):
-            acc[0, k] = np.inf if k % 2 == 0 else -np.inf
-            acc[1, k] = acc[0, k]
         n_nan = 0
         for c in range(flags.size):
             p0 = c * CHUNK
             p1 = min(n, p0 + CHUNK)
             us, fs, ds = u[3 * p0:3 * p1], f[3 * p0:3 * p1], diff[3 * p0:3 * p1]
             z = has_zero(us, fs)
-            if not extremes:
+            if not marked:
                 if z:
                     return c
                 thesis_chunk(us, fs, tr, tg, tb, red[p0:p1], green[p0:p1], blue[p0:p1],
-                             rgb[p0:p1], ds)
+                             rgb[p0:p1], ds, seen)
                 continue
             flags[c] = z
-            n_nan = thesis_chunk_extremes(us, fs, tr, tg, tb, red[p0:p1], green[p0:p1],
-                                          blue[p0:p1], rgb[p0:p1], ds, acc, pos, n_nan, p0)
-        if not extremes:
-            return -1
-        for k in range(6):
-            a, b = acc[0, k], acc[1, k]
-            lohi[k] = (a if a < b else b) if k % 2 == 0 else (a if a > b else b)
-        return n_nan
+            n_nan = thesis_chunk_marked(us, fs, tr, tg, tb, red[p0:p1], green[p0:p1],
+                                        blue[p0:p1], rgb[p0:p1], ds, seen, pos, n_nan, p0)
+        return n_nan if marked else -1
 
     @jit
     def replaced(bits, value, lo, hi):
@@ -286,7 +251,7 @@ def _build(numba, *, cache: bool):
                            thesis_replace_at=thesis_replace_at, bl_u8=bl_u8,
                            dispatchers=(thesis_u8, thesis_replace, thesis_replace_at, bl_u8,
                                         has_zero,
-                                        thesis_chunk, thesis_chunk_extremes, replaced,
+                                        thesis_chunk, thesis_chunk_marked, replaced,
                                         thesis_replace_chunk,
                                         bl_chunk))
 

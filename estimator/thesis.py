@@ -437,30 +437,32 @@ def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
     and the same sums as :func:`_maps_uint8`, the difference image written in the same pass.
 
     No zero code anywhere (checked chunk by chunk inside the pass): done, limits found from
-    the maps on first use. Otherwise a second pass also finds the finite extremes of each
-    map, and the NaNs that stand for +-inf are then replaced in the chunks with a zero."""
+    the maps on first use. Otherwise a second pass also marks which code pairs occur (the
+    appendix's min and max over all three channels are the extremes of log(f/u) over them:
+    the same doubles, as the tables hold them) and where the NaNs are; those that stand for
+    +-inf are then replaced by the limits."""
     h, w = u.shape[:2]
     diff = _difference_buffer(u, diff_out)
     work = diff if diff.flags.c_contiguous else np.empty(diff.shape, diff.dtype)
     uc, fc, dc = _kernels.flat(u), _kernels.flat(f), work.reshape(-1)
     prov = [_provisional_table(div[c]) for c in CHANNELS]
     outs = [bufs[k].reshape(-1) for k in MAP_KEYS]
-    lohi = np.empty(6)
     flags = np.zeros(_kernels.n_chunks(h * w), dtype=np.uint8)
-    pos = _positions()
-    first = kern.thesis_u8(uc, fc, *prov, *outs, dc, lohi, flags, pos, False)
+    pos, seen = _scratch()
+    first = kern.thesis_u8(uc, fc, *prov, *outs, dc, seen, flags, pos, False)
     if first < 0:
         limits, counted = None, _no_zeros_counted()
     else:
-        n_nan = kern.thesis_u8(uc, fc, *prov, *outs, dc, lohi, flags, pos, True)
-        found = [_exact_log_ratio(float(v), div[c]) for k, c in enumerate(CHANNELS)
-                 for v in (lohi[2 * k], lohi[2 * k + 1]) if np.isfinite(v)]
-        if not found:
-            if np.any((uc == 0) != (fc == 0)):
-                raise _no_finite_error()
-            limits = _limits(np.nan, np.nan, div)
+        seen.fill(0)
+        n_nan = kern.thesis_u8(uc, fc, *prov, *outs, dc, seen, flags, pos, True)
+        occurring = _log_ratio_table()[seen.view(bool)]     # log(f/u) of the pairs that occur
+        finite = occurring[np.isfinite(occurring)]
+        if finite.size:
+            limits = _limits(float(finite.min()), float(finite.max()), div)
+        elif np.isinf(occurring).any():
+            raise _no_finite_error()
         else:
-            limits = _limits(min(found), max(found), div)
+            limits = _limits(np.nan, np.nan, div)
         lim = np.array([limits[c][s] for c in CHANNELS for s in (0, 1)], dtype=np.float64)
         bits = [o.view(np.uint64) for o in outs[:3]]
         if n_nan <= pos.size:
@@ -477,13 +479,16 @@ _NAN_POSITIONS = 1 << 16    # pixels with a NaN remembered for the replacement (
 _SCRATCH = threading.local()
 
 
-def _positions() -> np.ndarray:
-    """This thread's scratch array for the positions of NaN pixels (kept: no page faults a
-    frame; one per thread, as the kernels release the GIL)."""
+def _scratch():
+    """This thread's scratch arrays (kept: no page faults a frame; one set per thread, as
+    the kernels release the GIL): positions of NaN pixels, and the code pairs seen."""
     pos = getattr(_SCRATCH, "pos", None)
     if pos is None or pos.size != _NAN_POSITIONS:
         pos = _SCRATCH.pos = np.empty(_NAN_POSITIONS, dtype=np.int64)
-    return pos
+    seen = getattr(_SCRATCH, "seen", None)
+    if seen is None:
+        seen = _SCRATCH.seen = np.zeros(65536, dtype=np.uint8)
+    return pos, seen
 
 
 def _difference_buffer(u, out):

@@ -247,9 +247,22 @@ def _build(numba, *, cache: bool):
                                valid[c0:c1], counts)
         return nvalid
 
-    return SimpleNamespace(thesis_u8=thesis_u8, thesis_replace=thesis_replace,
+    @jit
+    def pilot_samples(u, f, path, step, channel, out):
+        """out[:k] = the finite path[f * 256 + u] of channel ``channel`` at pixels 0, step,
+        2 step, ... (u, f flat (3N,) uint8); returns k."""
+        k = 0
+        for p in range(0, u.size // 3, step):
+            q = 3 * p + channel
+            v = path[(np.intp(f[q]) << 8) | np.intp(u[q])]
+            if np.isfinite(v):
+                out[k] = v
+                k += 1
+        return k
+
+    return SimpleNamespace(pilot_samples=pilot_samples, thesis_u8=thesis_u8, thesis_replace=thesis_replace,
                            thesis_replace_at=thesis_replace_at, bl_u8=bl_u8,
-                           dispatchers=(thesis_u8, thesis_replace, thesis_replace_at, bl_u8,
+                           dispatchers=(pilot_samples, thesis_u8, thesis_replace, thesis_replace_at, bl_u8,
                                         has_zero,
                                         thesis_chunk, thesis_chunk_marked, replaced,
                                         thesis_replace_chunk,

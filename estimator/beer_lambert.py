@@ -390,23 +390,30 @@ def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
 
 
 def _output_buffers(out, shape) -> dict:
-    bufs = {}
+    """The buffers given in ``out`` (checked); the others new, in one block
+    (:func:`estimator._kernels.new_arrays`: fewer page faults than separate arrays)."""
+    bufs, missing = {}, []
     for key in MAP_KEYS:
         arr = None if out is None else out.get(key)
         if arr is None:
-            arr = np.empty(shape, dtype=np.float64)
+            missing.append((key, np.float64))
         elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
               or not arr.flags.c_contiguous or not arr.flags.writeable):
             raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
                              f"shape {shape}")
-        bufs[key] = arr
+        else:
+            bufs[key] = arr
     v = None if out is None else out.get("valid")
     if v is None:
-        v = np.empty(shape, dtype=bool)
+        missing.append(("valid", np.bool_))
     elif not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
               and v.flags.c_contiguous and v.flags.writeable):
         raise InputError(f"out['valid'] must be a writeable C-contiguous bool array of shape {shape}")
-    bufs["valid"] = v
+    else:
+        bufs["valid"] = v
+    if missing:
+        arrays = _kernels.new_arrays([(shape, dt) for _, dt in missing])
+        bufs.update((key, a) for (key, _), a in zip(missing, arrays))
     return bufs
 
 

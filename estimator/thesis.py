@@ -224,9 +224,11 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     phi = phi_per_m(coefficients)
     div = _divisors(phi, sign)
     h, w = u.shape[:2]
-    bufs = _output_buffers(out, (h, w))
-    diff_out = None if out is None else out.get("difference")
     kern = _kernels.get() if u.dtype == np.uint8 else None
+    bufs = _output_buffers(out, (h, w), difference_dtype=np.int16 if kern is not None else None)
+    diff_out = bufs.pop("difference", None)           # new, with the maps
+    if diff_out is None and out is not None:
+        diff_out = out.get("difference")              # given (checked below), or None
     if kern is not None:
         limits, counted, diff = _maps_uint8_jit(kern, u, f, div, bufs, diff_out)
     else:
@@ -239,17 +241,27 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
                       phi, sign, counted, limits, None if counted is not None else (u, f))
 
 
-def _output_buffers(out, shape) -> dict:
-    bufs = {}
+def _output_buffers(out, shape, *, difference_dtype=None) -> dict:
+    """The maps' buffers: those given in ``out`` (checked), the others new, in one block
+    (:func:`estimator._kernels.new_arrays`) with, when ``difference_dtype`` is given and
+    ``out`` has none, the difference image's."""
+    bufs, missing = {}, []
     for key in MAP_KEYS:
         arr = None if out is None else out.get(key)
         if arr is None:
-            arr = np.empty(shape, dtype=np.float64)
+            missing.append(key)
         elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
               or not arr.flags.c_contiguous or not arr.flags.writeable):
             raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
                              f"shape {shape}")
-        bufs[key] = arr
+        else:
+            bufs[key] = arr
+    specs = [(shape, np.float64)] * len(missing)
+    if difference_dtype is not None and (out is None or out.get("difference") is None):
+        missing.append("difference")
+        specs.append((shape + (3,), difference_dtype))
+    if missing:
+        bufs.update(zip(missing, _kernels.new_arrays(specs)))
     return bufs
 
 

@@ -22,7 +22,9 @@ minor page faults per call from ``getrusage``):
   input planes into the outputs. The ratio ``x floor`` is to the faster of the two in the
   same mode (the stricter test).
 * What fresh outputs cost by themselves: allocating the method's output arrays and filling
-  each once (``ndarray.fill``), reading no input.
+  each once (``ndarray.fill``), reading no input; laid out as the estimators allocate them
+  (one block: :func:`estimator._kernels.new_arrays`), and, for comparison, as separate
+  arrays. The fresh floors allocate as the estimators do.
 * The literal loop ports (below, in pure Python: per pixel and channel, as the MATLAB appendix
   reads and as a naive port of beer-lambert would be written), timed on a 96 x 54 crop and
   scaled by the pixel count (they take minutes at full size).
@@ -171,6 +173,7 @@ BL_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m"
 
 
 def thesis_buffers(h, w) -> dict:
+    """Separate arrays, as a frame loop would allocate its ``out=`` buffers once."""
     out = {k: np.empty((h, w)) for k in THESIS_KEYS}
     out["difference"] = np.empty((h, w, 3), np.int16)
     out["valid"] = np.empty((h, w), bool)
@@ -183,10 +186,29 @@ def bl_buffers(h, w) -> dict:
     return out
 
 
+def fresh_thesis_buffers(h, w) -> dict:
+    """New outputs laid out as ``thesis`` allocates them (the maps and the difference image in
+    one block, the mask apart), so that the fresh floors pay the same page faults."""
+    from estimator._kernels import new_arrays
+
+    arrays = new_arrays([((h, w), np.float64)] * 4 + [((h, w, 3), np.int16)])
+    out = dict(zip(THESIS_KEYS + ("difference",), arrays))
+    out["valid"] = np.empty((h, w), bool)
+    return out
+
+
+def fresh_bl_buffers(h, w) -> dict:
+    """New outputs laid out as ``beer-lambert`` allocates them (one block)."""
+    from estimator._kernels import new_arrays
+
+    arrays = new_arrays([((h, w), np.float64)] * 5 + [((h, w), np.bool_)])
+    return dict(zip(BL_KEYS + ("valid",), arrays))
+
+
 def floor_thesis(u, f, out=None):
     """numpy: the four float64 maps from input planes, the int16 difference, the bool mask."""
     h, w = u.shape[:2]
-    o = out or thesis_buffers(h, w)
+    o = out or fresh_thesis_buffers(h, w)
     for k, key in enumerate(("red", "green", "blue")):
         np.copyto(o[key], f[..., k])
     np.copyto(o["rgb"], u[..., 0])
@@ -198,7 +220,7 @@ def floor_thesis(u, f, out=None):
 def floor_beer_lambert(u, f, out=None):
     """numpy: the five float64 maps and the bool mask from input planes."""
     h, w = u.shape[:2]
-    o = out or bl_buffers(h, w)
+    o = out or fresh_bl_buffers(h, w)
     for k in range(3):
         np.copyto(o[BL_KEYS[2 + k]], f[..., k])
     np.copyto(o["path_m"], u[..., 0])
@@ -243,14 +265,14 @@ def compiled_floors():
 
     def run_thesis(u, f, out=None):
         h, w = u.shape[:2]
-        o = out or thesis_buffers(h, w)
+        o = out or fresh_thesis_buffers(h, w)
         thesis(u.reshape(-1), f.reshape(-1), *(o[k].reshape(-1) for k in THESIS_KEYS),
                o["difference"].reshape(-1), o["valid"].reshape(-1))
         return o
 
     def run_bl(u, f, out=None):
         h, w = u.shape[:2]
-        o = out or bl_buffers(h, w)
+        o = out or fresh_bl_buffers(h, w)
         beer_lambert(u.reshape(-1), f.reshape(-1), *(o[k].reshape(-1) for k in BL_KEYS),
                      o["valid"].reshape(-1))
         return o
@@ -439,10 +461,11 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
 
     # floors
     cf = compiled_floors()
-    for name, make in (("thesis", thesis_buffers), ("beer-lambert", bl_buffers)):
+    for label, make in (("fresh thesis outputs: allocate + fill only", fresh_thesis_buffers),
+                        ("fresh beer-lambert outputs: allocate + fill only", fresh_bl_buffers),
+                        ("  the same, thesis's as separate arrays", thesis_buffers)):
         # the price of fresh outputs alone: allocate them and write each byte once
-        rows[f"fresh {name} outputs: allocate + fill only"] = timeit(
-            lambda mk=make: [a.fill(0) for a in mk(h, w).values()], repeats)
+        rows[label] = timeit(lambda mk=make: [a.fill(0) for a in mk(h, w).values()], repeats)
     for name, fl_np, fl_c, bufs in (("thesis", floor_thesis, cf and cf[0], t_out),
                                     ("beer-lambert", floor_beer_lambert, cf and cf[1], b_out)):
         rows[f"floor {name}, numpy, fresh"] = timeit(lambda fl=fl_np: fl(u, f), repeats)
@@ -501,7 +524,7 @@ def verdicts(res: dict) -> dict:
     r = res["rows"]
     out = {}
     for name, row in r.items():
-        if name.startswith(("floor", "fresh ")) or "literal loop" in name:
+        if name.startswith(("floor", "fresh ", " ")) or "literal loop" in name:
             continue
         method = "thesis" if name.startswith("thesis") else "beer-lambert"
         mode = "reused" if name.endswith("reused") else "fresh"

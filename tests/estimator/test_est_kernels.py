@@ -229,3 +229,29 @@ def test_thesis_entry_point_valid_mask_and_buffer(jit, rng, on):
         assert not r.valid[3, 4] and np.count_nonzero(~r.valid) == 1
     with pytest.raises(InputError, match="out\\['valid'\\]"):
         jit(on, estimator.estimate, "thesis", u, f, out={"valid": np.zeros((20, 30))})
+
+
+def test_new_outputs_are_separate_contiguous_arrays(rng):
+    parts = _kernels.new_arrays([((5, 7), np.float64), ((5, 7, 3), np.int16), ((5, 7), np.bool_),
+                                 ((3,), np.float64)])
+    for a, (shape, dt) in zip(parts, [((5, 7), np.float64), ((5, 7, 3), np.int16),
+                                      ((5, 7), np.bool_), ((3,), np.float64)]):
+        assert a.shape == shape and a.dtype == dt and a.flags.c_contiguous and a.flags.writeable
+        assert a.ctypes.data % 64 == 0
+    for i, a in enumerate(parts):
+        for b in parts[i + 1:]:
+            assert not np.shares_memory(a, b)
+    u, f = _codes(rng, (9, 11))
+    m = thesis.estimate(u, f)
+    r = estimator.estimate("beer-lambert", *_bl_pair(), meta=pair(isp=LOCKED8, width=12,
+                                                                  height=9).meta)
+    for maps in ([m[k] for k in (*THESIS_MAPS, "difference")], [*r.maps.values(), r.valid]):
+        for i, a in enumerate(maps):
+            assert a.flags.c_contiguous and a.flags.writeable
+            for b in maps[i + 1:]:
+                assert not np.shares_memory(a, b)
+
+
+def _bl_pair():
+    p = pair(isp=LOCKED8, width=12, height=9)
+    return p.unfiltered, p.filtered

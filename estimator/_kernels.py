@@ -260,13 +260,12 @@ def _build(numba, *, cache: bool):
                 k += 1
         return k
 
-    return SimpleNamespace(pilot_samples=pilot_samples, thesis_u8=thesis_u8, thesis_replace=thesis_replace,
-                           thesis_replace_at=thesis_replace_at, bl_u8=bl_u8,
-                           dispatchers=(pilot_samples, thesis_u8, thesis_replace, thesis_replace_at, bl_u8,
-                                        has_zero,
-                                        thesis_chunk, thesis_chunk_marked, replaced,
-                                        thesis_replace_chunk,
-                                        bl_chunk))
+    return SimpleNamespace(
+        pilot_samples=pilot_samples, thesis_u8=thesis_u8, thesis_replace=thesis_replace,
+        thesis_replace_at=thesis_replace_at, bl_u8=bl_u8,
+        dispatchers=(pilot_samples, thesis_u8, thesis_replace, thesis_replace_at, bl_u8,
+                     has_zero, thesis_chunk, thesis_chunk_marked, replaced,
+                     thesis_replace_chunk, bl_chunk))
 
 
 def bl_base_table(paths) -> np.ndarray:

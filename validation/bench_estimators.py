@@ -8,7 +8,8 @@ fraction of a second; a 60 frame/s video stream leaves 16.7 ms a frame. Targets:
 loop port, and within 2x of a memory-bandwidth floor measured in the same run.
 
 What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.perf_counter``;
-minor page faults per call from ``getrusage``):
+minor page faults per call from ``getrusage``; all cases in turn, round after round, so that
+interference from other processes spreads over them alike):
 
 * ``estimator.estimate(method, U, F, meta=meta)`` as a caller would run it, two ways:
   ``fresh``: new output arrays every call, whose pages the OS must fault in and zero (the
@@ -27,7 +28,8 @@ minor page faults per call from ``getrusage``):
   arrays. The fresh floors allocate as the estimators do.
 * The literal loop ports (below, in pure Python: per pixel and channel, as the MATLAB appendix
   reads and as a naive port of beer-lambert would be written), timed on a 96 x 54 crop and
-  scaled by the pixel count (they take minutes at full size).
+  scaled by the pixel count (they take minutes at full size): the best of 3 runs with the
+  garbage collector off, the loops' best case.
 * One-off costs, reported apart (a video stream pays them once): the kernels' JIT compilation
   (first call on a 2 x 2 pair with an empty numba cache; later processes load the compiled
   code from the on-disk cache), and beer-lambert's set-up, once per camera/filter/water/sun
@@ -56,6 +58,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
 
 import argparse  # noqa: E402
 import bisect  # noqa: E402
+import gc  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import resource  # noqa: E402
@@ -151,18 +154,27 @@ def make_pair(seed: int = 0):
     return pu.pixels, pf[names[1]].pixels, meta
 
 
-def timeit(fn, repeats: int) -> dict:
-    fn()
-    times = []
-    faults0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def timeit_round_robin(cases: dict, repeats: int) -> dict:
+    """Each case called once to warm up, then ``repeats`` rounds in which every case is
+    called once in turn: a burst of interference from other processes lands on all cases
+    alike instead of on whichever was being timed."""
+    for fn in cases.values():
         fn()
-        times.append(time.perf_counter() - t0)
-    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults0
-    t = np.array(times) * 1e3
-    return {"median_ms": float(np.median(t)), "min_ms": float(t.min()), "max_ms": float(t.max()),
-            "page_faults_per_call": faults / repeats}
+    times = {name: [] for name in cases}
+    faults = dict.fromkeys(cases, 0)
+    for _ in range(repeats):
+        for name, fn in cases.items():
+            f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+            faults[name] += resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+    out = {}
+    for name, t in times.items():
+        t = np.array(t) * 1e3
+        out[name] = {"median_ms": float(np.median(t)), "min_ms": float(t.min()),
+                     "max_ms": float(t.max()), "page_faults_per_call": faults[name] / repeats}
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -395,7 +407,6 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     u, f, meta = make_pair()
     t_pair = time.perf_counter() - t0
     h, w = u.shape[:2]
-    rows = {}
     jit = _kernels.enabled()
 
     # one-off: JIT compilation (the numba cache directory is empty: see main)
@@ -418,25 +429,7 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
         jit_ms["beer-lambert (first call, 2x2 pair; with packing its tables)"] = \
             (time.perf_counter() - t0) * 1e3
 
-    # thesis
-    t_out = thesis_buffers(h, w)
-    fz = f.copy()
-    rng = np.random.default_rng(1)
-    fz[..., 0][rng.random((h, w)) < 0.01] = 0
-    rows["thesis, fresh"] = timeit(lambda: estimator.estimate("thesis", u, f), repeats)
-    rows["thesis, reused"] = timeit(lambda: estimator.estimate("thesis", u, f, out=t_out),
-                                    repeats)
-    rows["thesis, 1 % zeros, fresh"] = timeit(lambda: estimator.estimate("thesis", u, fz),
-                                              repeats)
-    rows["thesis, 1 % zeros, reused"] = timeit(
-        lambda: estimator.estimate("thesis", u, fz, out=t_out), repeats)
-    with _jit_off():
-        rows["thesis numpy path, fresh"] = timeit(lambda: estimator.estimate("thesis", u, f),
-                                                  repeats)
-        rows["thesis numpy path, reused"] = timeit(
-            lambda: estimator.estimate("thesis", u, f, out=t_out), repeats)
-
-    # beer-lambert: set-up costs first, measured cold
+    # beer-lambert's set-up costs, measured cold
     from estimator import attenuation as att
     att._TABLE_CACHE.clear()
     bl._MODEL_CACHE.clear()
@@ -448,48 +441,73 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     t0 = time.perf_counter()
     estimator.estimate("beer-lambert", u, f, meta=meta)
     t_first = time.perf_counter() - t0
-    b_out = bl_buffers(h, w)
-    rows["beer-lambert, fresh"] = timeit(
-        lambda: estimator.estimate("beer-lambert", u, f, meta=meta), repeats)
-    rows["beer-lambert, reused"] = timeit(
-        lambda: estimator.estimate("beer-lambert", u, f, meta=meta, out=b_out), repeats)
-    with _jit_off():
-        rows["beer-lambert numpy path, fresh"] = timeit(
-            lambda: estimator.estimate("beer-lambert", u, f, meta=meta), repeats)
-        rows["beer-lambert numpy path, reused"] = timeit(
-            lambda: estimator.estimate("beer-lambert", u, f, meta=meta, out=b_out), repeats)
 
-    # floors
-    cf = compiled_floors()
+    t_out, b_out = thesis_buffers(h, w), bl_buffers(h, w)
+    fz = f.copy()
+    rng = np.random.default_rng(1)
+    fz[..., 0][rng.random((h, w)) < 0.01] = 0
+    est = estimator.estimate
+
+    def numpy_path(fn):
+        def call():
+            with _jit_off():
+                return fn()
+        return call
+
+    cases = {
+        "thesis, fresh": lambda: est("thesis", u, f),
+        "thesis, reused": lambda: est("thesis", u, f, out=t_out),
+        "thesis, 1 % zeros, fresh": lambda: est("thesis", u, fz),
+        "thesis, 1 % zeros, reused": lambda: est("thesis", u, fz, out=t_out),
+        "thesis numpy path, fresh": numpy_path(lambda: est("thesis", u, f)),
+        "thesis numpy path, reused": numpy_path(lambda: est("thesis", u, f, out=t_out)),
+        "beer-lambert, fresh": lambda: est("beer-lambert", u, f, meta=meta),
+        "beer-lambert, reused": lambda: est("beer-lambert", u, f, meta=meta, out=b_out),
+        "beer-lambert numpy path, fresh": numpy_path(lambda: est("beer-lambert", u, f,
+                                                                 meta=meta)),
+        "beer-lambert numpy path, reused": numpy_path(lambda: est("beer-lambert", u, f,
+                                                                  meta=meta, out=b_out)),
+    }
+    # the price of fresh outputs alone: allocate them and write each byte once
     for label, make in (("fresh thesis outputs: allocate + fill only", fresh_thesis_buffers),
                         ("fresh beer-lambert outputs: allocate + fill only", fresh_bl_buffers),
                         ("  the same, thesis's as separate arrays", thesis_buffers)):
-        # the price of fresh outputs alone: allocate them and write each byte once
-        rows[label] = timeit(lambda mk=make: [a.fill(0) for a in mk(h, w).values()], repeats)
+        cases[label] = lambda mk=make: [a.fill(0) for a in mk(h, w).values()]
+    cf = compiled_floors()
     for name, fl_np, fl_c, bufs in (("thesis", floor_thesis, cf and cf[0], t_out),
                                     ("beer-lambert", floor_beer_lambert, cf and cf[1], b_out)):
-        rows[f"floor {name}, numpy, fresh"] = timeit(lambda fl=fl_np: fl(u, f), repeats)
-        rows[f"floor {name}, numpy, reused"] = timeit(lambda fl=fl_np, b=bufs: fl(u, f, b),
-                                                      repeats)
+        cases[f"floor {name}, numpy, fresh"] = lambda fl=fl_np: fl(u, f)
+        cases[f"floor {name}, numpy, reused"] = lambda fl=fl_np, b=bufs: fl(u, f, b)
         if fl_c is not None:
-            rows[f"floor {name}, compiled, fresh"] = timeit(lambda fl=fl_c: fl(u, f), repeats)
-            rows[f"floor {name}, compiled, reused"] = timeit(
-                lambda fl=fl_c, b=bufs: fl(u, f, b), repeats)
+            cases[f"floor {name}, compiled, fresh"] = lambda fl=fl_c: fl(u, f)
+            cases[f"floor {name}, compiled, reused"] = lambda fl=fl_c, b=bufs: fl(u, f, b)
+    rows = timeit_round_robin(cases, repeats)
 
-    # literal loops on a crop, scaled
+    # literal loops on a crop, scaled: the best of 3 runs with the garbage collector off (a
+    # pure-Python loop's time depends on what else the process holds; this is its best case)
     ch, cw = CROP
     scale = (h * w) / (ch * cw)
     uc, fc = u[:ch, :cw].copy(), f[:ch, :cw].copy()
-    t0 = time.perf_counter()
-    ref = thesis_loop(uc, fc)
-    t_loop_thesis = (time.perf_counter() - t0) * scale * 1e3
+    pilot = bl.pilot_path(uc, fc, s, min_snr=3.0)     # what the vectorised call uses on the crop
+
+    def best_of_3(fn):
+        best = math.inf
+        gc.collect()
+        gc.disable()
+        try:
+            for _ in range(3):
+                t0 = time.perf_counter()
+                out = fn()
+                best = min(best, time.perf_counter() - t0)
+        finally:
+            gc.enable()
+        return out, best * scale * 1e3
+
+    ref, t_loop_thesis = best_of_3(lambda: thesis_loop(uc, fc))
     got = estimator.estimate("thesis", uc, fc)
     for a, key in zip(ref, THESIS_KEYS):   # the same numbers (math.log vs numpy's log: 1 ulp)
         assert np.allclose(a, got.maps[key], equal_nan=True, rtol=1e-12, atol=0), key
-    pilot = bl.pilot_path(uc, fc, s, min_snr=3.0)     # what the vectorised call uses on the crop
-    t0 = time.perf_counter()
-    ref_bl = beer_lambert_loop(uc, fc, s, pilot_m=pilot)
-    t_loop_bl = (time.perf_counter() - t0) * scale * 1e3
+    ref_bl, t_loop_bl = best_of_3(lambda: beer_lambert_loop(uc, fc, s, pilot_m=pilot))
     got_bl = estimator.estimate("beer-lambert", uc, fc, meta=meta)
     agree = np.nanmax(np.abs(ref_bl - got_bl.maps["path_m"]))
     rows["thesis, literal loop (scaled)"] = {"median_ms": t_loop_thesis}
@@ -514,8 +532,8 @@ def _numba_version():
 
 def _floor_of(rows, method, mode):
     """The faster (stricter) of the numpy and compiled floors for ``method`` in ``mode``."""
-    cands = [rows[k] for k in (f"floor {method}, numpy, {mode}", f"floor {method}, compiled, {mode}")
-             if k in rows]
+    keys = (f"floor {method}, numpy, {mode}", f"floor {method}, compiled, {mode}")
+    cands = [rows[k] for k in keys if k in rows]
     return min(cands, key=lambda r: r["median_ms"])
 
 
@@ -566,9 +584,10 @@ def report(res: dict) -> str:
     lines.append(f"beer-lambert set-up (spectral tables + path model, once per optics): "
                  f"{res['beer_lambert_setup_ms']:.0f} ms; first call (adds the 8-bit tables, "
                  f"once per exposure): {res['beer_lambert_first_call_ms']:.0f} ms")
-    lines.append(f"literal loops timed on a {res['loop_crop'][1]}x{res['loop_crop'][0]} crop and "
-                 f"scaled x{res['loop_scale']:.0f}; the thesis loop agrees with the estimator to 1e-12 "
-                 f"(relative), the beer-lambert loop with the vectorised code to "
+    crop = f"{res['loop_crop'][1]}x{res['loop_crop'][0]}"
+    lines.append(f"literal loops: best of 3 (GC off) on a {crop} crop, scaled "
+                 f"x{res['loop_scale']:.0f}; the thesis loop agrees with the estimator to 1e-12 "
+                 f"(relative), the beer-lambert loop to "
                  f"{res['loop_beer_lambert_max_diff_m']:.2g} m")
     return "\n".join(lines)
 

@@ -39,6 +39,7 @@ times slower). For video, pass ``out=`` buffers and reuse them (docs/estimators.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -235,6 +236,17 @@ def reference_channel(model: att.PathModel, path_m: float) -> int:
     return int(np.argmax(slopes))
 
 
+_SCRATCH = threading.local()
+
+
+def _pilot_scratch(n: int) -> np.ndarray:
+    """This thread's scratch array for the pilot's samples (kept from call to call)."""
+    a = getattr(_SCRATCH, "pilot", None)
+    if a is None or a.size < n:
+        a = _SCRATCH.pilot = np.empty(n)
+    return a
+
+
 def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000) -> float:
     """The median path of the most sensitive channel over a subsample of pixels: the point at
     which the channels' slopes are evaluated for their weights (rounded to 5 cm)."""
@@ -247,7 +259,7 @@ def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000)
     ff = f.reshape(-1, 3)[::step, ref]
     if kern is not None:              # the same samples, gathered in one compiled loop
         t8 = _tables_uint8(setup_, min_snr=min_snr)
-        p = np.empty(-(-n // step))
+        p = _pilot_scratch(-(-n // step))
         p = p[:kern.pilot_samples(_kernels.flat(u), _kernels.flat(f), t8.path[ref], step, ref,
                                   p)]
     elif u.dtype == np.uint8:

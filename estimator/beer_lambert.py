@@ -255,14 +255,16 @@ def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000)
     n = u.shape[0] * u.shape[1]
     step = max(1, int(np.ceil(n / max_samples)))
     kern = _kernels.get() if u.dtype == np.uint8 else None
-    uu = u.reshape(-1, 3)[::step, ref]
-    ff = f.reshape(-1, 3)[::step, ref]
     if kern is not None:              # the same samples, gathered in one compiled loop
         t8 = _tables_uint8(setup_, min_snr=min_snr)
         p = _pilot_scratch(-(-n // step))
         p = p[:kern.pilot_samples(_kernels.flat(u), _kernels.flat(f), t8.path[ref], step, ref,
-                                  p)]
-    elif u.dtype == np.uint8:
+                                  p)]                          # the finite ones only
+        p0 = float(np.median(p, overwrite_input=True)) if p.size else p_hint   # a scratch
+        return round(p0 / 0.05) * 0.05
+    uu = u.reshape(-1, 3)[::step, ref]
+    ff = f.reshape(-1, 3)[::step, ref]
+    if u.dtype == np.uint8:
         t8 = _tables_uint8(setup_, min_snr=min_snr)
         p = t8.path[ref][(ff.astype(np.intp) << 8) | uu]
     else:

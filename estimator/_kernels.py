@@ -8,8 +8,10 @@ this against the numpy paths, and the numpy ``thesis`` path against the appendix
 
 Compiled with numba (one core, no parallel loops) on first use, and cached on disk next to
 this file when the directory is writable. Not used when numba cannot be imported or the
-environment variable ``COLORSHIFT_JIT`` is ``0`` (then the numpy paths run: same results,
-about 2-3 times slower). This module imports numba only when a kernel is first asked for.
+environment variable ``COLORSHIFT_JIT`` is ``0`` (then the numpy paths run: the same bits,
+2.5 (``thesis``) to 4 (``beer-lambert``) times slower). This module imports numba only when a
+kernel is first asked for. No parallel loops: the kernels release the GIL (``nogil``), so a
+caller may run frames on several threads, each with its own ``out=`` buffers.
 """
 
 from __future__ import annotations

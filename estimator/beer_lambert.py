@@ -33,7 +33,7 @@ as the object's (``depth_hint_m``). Each is a source of error the validation har
 Speed: for 8-bit pairs every per-channel quantity is a function of the two codes only, so it is
 tabulated once per calibration over the 65536 code pairs and looked up per pixel, in one
 compiled pass (:mod:`estimator._kernels`, numba) that writes every map once; without numba, or
-with ``COLORSHIFT_JIT=0``, numpy does the same look-ups in row blocks (the same bits, about 3
+with ``COLORSHIFT_JIT=0``, numpy does the same look-ups in row blocks (the same bits, about 4
 times slower). For video, pass ``out=`` buffers and reuse them (docs/estimators.md, Speed).
 """
 

@@ -255,3 +255,18 @@ def test_new_outputs_are_separate_contiguous_arrays(rng):
 def _bl_pair():
     p = pair(isp=LOCKED8, width=12, height=9)
     return p.unfiltered, p.filtered
+
+
+def test_frames_on_threads_give_the_serial_results(rng):
+    """The kernels release the GIL and keep their scratch per thread: frames estimated on
+    several threads at once equal the same frames estimated one after another."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    frames = [_codes(rng, (64, 96)) for _ in range(6)]
+    for u, f in frames[::2]:
+        u[0, :3] = 0                                  # some frames take the zero path
+    serial = [thesis.estimate(u, f) for u, f in frames]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        threaded = list(pool.map(lambda uf: thesis.estimate(*uf), frames))
+    for a, b in zip(threaded, serial):
+        _same_thesis(a, b)

@@ -31,17 +31,22 @@ that sets the sun/sky balance; the sky's extra path below the surface uses the c
 as the object's (``depth_hint_m``). Each is a source of error the validation harness measures.
 
 Speed: for 8-bit pairs every per-channel quantity is a function of the two codes only, so it is
-tabulated once per calibration over the 65536 code pairs and looked up per pixel.
+tabulated once per calibration over the 65536 code pairs and looked up per pixel, in one
+compiled pass (:mod:`estimator._kernels`, numba) that writes every map once; without numba, or
+with ``COLORSHIFT_JIT=0``, numpy does the same look-ups in row blocks (the same bits, about 4
+times slower). For video, pass ``out=`` buffers and reuse them (docs/estimators.md, Speed).
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
 from sim.errors import InputError, check_choice
 
+from . import _kernels
 from . import attenuation as att
 from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration,
                      check_pair, combine_status)
@@ -231,6 +236,17 @@ def reference_channel(model: att.PathModel, path_m: float) -> int:
     return int(np.argmax(slopes))
 
 
+_SCRATCH = threading.local()
+
+
+def _pilot_scratch(n: int) -> np.ndarray:
+    """This thread's scratch array for the pilot's samples (kept from call to call)."""
+    a = getattr(_SCRATCH, "pilot", None)
+    if a is None or a.size < n:
+        a = _SCRATCH.pilot = np.empty(n)
+    return a
+
+
 def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000) -> float:
     """The median path of the most sensitive channel over a subsample of pixels: the point at
     which the channels' slopes are evaluated for their weights (rounded to 5 cm)."""
@@ -238,6 +254,14 @@ def pilot_path(u, f, setup_: Setup, *, min_snr: float, max_samples: int = 20000)
     ref = reference_channel(setup_.model, p_hint)
     n = u.shape[0] * u.shape[1]
     step = max(1, int(np.ceil(n / max_samples)))
+    kern = _kernels.get() if u.dtype == np.uint8 else None
+    if kern is not None:              # the same samples, gathered in one compiled loop
+        t8 = _tables_uint8(setup_, min_snr=min_snr)
+        p = _pilot_scratch(-(-n // step))
+        p = p[:kern.pilot_samples(_kernels.flat(u), _kernels.flat(f), t8.path[ref], step, ref,
+                                  p)]                          # the finite ones only
+        p0 = float(np.median(p, overwrite_input=True)) if p.size else p_hint   # a scratch
+        return round(p0 / 0.05) * 0.05
     uu = u.reshape(-1, 3)[::step, ref]
     ff = f.reshape(-1, 3)[::step, ref]
     if u.dtype == np.uint8:
@@ -380,23 +404,30 @@ def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
 
 
 def _output_buffers(out, shape) -> dict:
-    bufs = {}
+    """The buffers given in ``out`` (checked); the others new, in one block
+    (:func:`estimator._kernels.new_arrays`: fewer page faults than separate arrays)."""
+    bufs, missing = {}, []
     for key in MAP_KEYS:
         arr = None if out is None else out.get(key)
         if arr is None:
-            arr = np.empty(shape, dtype=np.float64)
+            missing.append((key, np.float64))
         elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
               or not arr.flags.c_contiguous or not arr.flags.writeable):
             raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
                              f"shape {shape}")
-        bufs[key] = arr
+        else:
+            bufs[key] = arr
     v = None if out is None else out.get("valid")
     if v is None:
-        v = np.empty(shape, dtype=bool)
+        missing.append(("valid", np.bool_))
     elif not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
               and v.flags.c_contiguous and v.flags.writeable):
         raise InputError(f"out['valid'] must be a writeable C-contiguous bool array of shape {shape}")
-    bufs["valid"] = v
+    else:
+        bufs["valid"] = v
+    if missing:
+        arrays = _kernels.new_arrays([(shape, dt) for _, dt in missing])
+        bufs.update((key, a) for (key, _), a in zip(missing, arrays))
     return bufs
 
 
@@ -451,6 +482,38 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     return counts
 
 
+def _packed_uint8(setup_, t8: _Tables8, zt: tuple, *, min_snr: float, fused: tuple,
+                  pilot_m: float):
+    """The 8-bit tables packed for the compiled pass (:func:`estimator._kernels.bl_table`),
+    as float64, uint64 and float32 views of the same words."""
+    key = ("packed", id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
+    hit = _cache_get(key, setup_.model)
+    if hit is not None:
+        return hit
+    base_key = ("packed-base", id(setup_.model), setup_.calibration, float(min_snr))
+    base = _cache_get(base_key, setup_.model)
+    if base is None:
+        base = _cache_put(base_key, setup_.model, _kernels.bl_base_table(t8.path))
+    t = _kernels.bl_table(t8.path, zt, base)
+    t.setflags(write=False)
+    return _cache_put(key, setup_.model, (t.view(np.float64), t, t.view(np.float32)))
+
+
+def _run_uint8_jit(kern, u, f, setup_, *, min_snr, fused, bufs, pilot_m):
+    """:func:`_run_uint8` in one compiled pass (:mod:`estimator._kernels`): the same table
+    values, the same single-precision sums of the weights in the same order and the same
+    float64 steps of :func:`_fuse`. Returns the reason counts and the number of valid pixels."""
+    t8 = _tables_uint8(setup_, min_snr=min_snr)
+    zt = _weights_uint8(setup_, t8, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    tab = _packed_uint8(setup_, t8, zt, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
+    counts = np.zeros((3, _kernels.N_REASON_CODES), dtype=np.int64)
+    n_valid = kern.bl_u8(_kernels.flat(u), _kernels.flat(f), *tab,
+                         *(bufs[f"path_{c}_m"].reshape(-1) for c in CHANNELS),
+                         bufs["path_m"].reshape(-1), bufs["path_sigma_m"].reshape(-1),
+                         bufs["valid"].reshape(-1), counts)
+    return counts, int(n_valid)
+
+
 def _run_general(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     counts = np.zeros((3, 5), dtype=np.int64)
     shape = u.shape[:2]
@@ -481,7 +544,10 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
 
     Options: ``min_snr`` (noise floor, default 3), ``channels`` combined (default all three),
     ``segment`` (mask open water and sand, :func:`segment_blue`), ``crop`` (as the thesis),
-    ``out`` (preallocated maps, for frame loops), and for the model ``camera``,
+    ``out`` (preallocated H x W C-contiguous float64 maps under the keys of :data:`MAP_KEYS`
+    and a bool ``valid``, overwritten and returned: reusing them from frame to frame is the
+    real-time mode, as new 1920 x 1080 maps cost more than 16 ms in page faults alone), and
+    for the model ``camera``,
     ``lens_filter``, ``water``, ``illumination``, ``kind`` ("processed"/"radiance"),
     ``encoding``, ``bit_depth``, ``exposure_scales`` (unfiltered, filtered),
     ``white_balance_gains``, ``normal``, ``depth_hint_m``, ``attenuation``, ``reflectance``,
@@ -501,7 +567,8 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
         raise InputError("channels must name at least one of red, green, blue")
     s = setup(u, meta=meta, **model_options)
     for cal, img, name in zip(s.calibration, (u, f), ("unfiltered", "filtered")):
-        cal.check_values(img, name=name)
+        if not (img.dtype == np.uint8 and cal.top >= 255):     # else no code can be too high
+            cal.check_values(img, name=name)
     notes = list(s.notes)
     relative = not all(c.exposure_known for c in s.calibration)
     fused = tuple(sorted(CHANNELS.index(c) for c in set(chans)))
@@ -518,14 +585,21 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
                          "as relative")
     pilot_m = pilot_path(u, f, s, min_snr=min_snr)
     bufs = _output_buffers(out, u.shape[:2])
-    if u.dtype == np.uint8:
+    kern = _kernels.get() if u.dtype == np.uint8 else None
+    n_valid = None
+    if kern is not None:
+        counts, n_valid = _run_uint8_jit(kern, u, f, s, min_snr=min_snr, fused=fused, bufs=bufs,
+                                         pilot_m=pilot_m)
+    elif u.dtype == np.uint8:
         counts = _run_uint8(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
     else:
         counts = _run_general(u, f, s, min_snr=min_snr, fused=fused, bufs=bufs, pilot_m=pilot_m)
     masked = {f"{c}.{REASONS[code]}": int(counts[k, code]) for k, c in enumerate(CHANNELS)
               for code in REASONS}
     valid = bufs["valid"]
-    masked["no_usable_channel"] = int(valid.size - np.count_nonzero(valid))
+    if n_valid is None:
+        n_valid = int(np.count_nonzero(valid))
+    masked["no_usable_channel"] = int(valid.size - n_valid)
     extras = {}
     if segment:
         labels = segment_blue(u, f, calibration=s.calibration, model=s.model, min_snr=min_snr)

@@ -41,12 +41,19 @@ Where the appendix and the text disagree (the appendix wins by default):
   appendix replaces exactly the infinities, by the extreme finite values.
 
 Speed: for 8-bit images each channel's map is a look-up in a 65536-entry table of
-``log(f/u)/(-phi)`` indexed by ``f * 256 + u``, in row blocks that stay in cache; the values are
-the same doubles the formula gives.
+``log(f/u)/(-phi)`` indexed by ``f * 256 + u``; the values are the same doubles the formula
+gives. One compiled pass (:mod:`estimator._kernels`, numba) reads both images once and writes
+the four maps and the difference image once; a pair with a zero code takes a second pass that
+also finds the finite extremes, then the infinities (NaNs whose payload remembers which) are
+replaced where they are. Without numba, or with ``COLORSHIFT_JIT=0``, the same tables are used
+by numpy in row blocks that stay in cache: the same bits, 2-3 times slower. For video, pass
+``out=`` buffers and reuse them from frame to frame: new 1920 x 1080 float64 maps cost about
+as much in page faults as the whole computation (docs/estimators.md, Speed).
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -55,6 +62,7 @@ import numpy as np
 
 from sim.errors import InputError, check_choice
 
+from . import _kernels
 from .inputs import CHANNELS, check_pair
 
 COEFFICIENTS = ("appendix", "table3", "corrected")
@@ -207,35 +215,53 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     ``"appendix"`` (default, log(F/U)/(-phi)) or ``"equation"`` (eq. 3.2). ``crop``: cut the
     filtered image to the unfiltered one's size, as the appendix did silently. ``out``: optional
     preallocated H x W float64 C-contiguous arrays for ``red``, ``green``, ``blue``, ``rgb``
-    and an H x W x 3 array for ``difference`` (for frame loops); they are overwritten and
-    returned.
+    and an H x W x 3 array for ``difference`` (int16 for 8-bit input); they are overwritten
+    and returned. Reusing them from frame to frame is the real-time mode: at 1920 x 1080 it
+    saves the page faults of ~80 MB of new arrays a frame, which alone exceed 16 ms.
     """
     check_choice(sign, SIGNS, name="thesis sign")
     u, f = check_pair(unfiltered, filtered, crop=crop)
     phi = phi_per_m(coefficients)
     div = _divisors(phi, sign)
     h, w = u.shape[:2]
-    bufs = _output_buffers(out, (h, w))
-    if u.dtype == np.uint8:
-        limits, counted = _maps_uint8(u, f, div, bufs)
+    kern = _kernels.get() if u.dtype == np.uint8 else None
+    bufs = _output_buffers(out, (h, w), difference_dtype=np.int16 if kern is not None else None)
+    diff_out = bufs.pop("difference", None)           # new, with the maps
+    if diff_out is None and out is not None:
+        diff_out = out.get("difference")              # given (checked below), or None
+    if kern is not None:
+        limits, counted, diff = _maps_uint8_jit(kern, u, f, div, bufs, diff_out)
     else:
-        limits, counted = _maps_float(u, f, div, bufs)
-    diff = _difference(u, f, None if out is None else out.get("difference"))
+        if u.dtype == np.uint8:
+            limits, counted = _maps_uint8(u, f, div, bufs)
+        else:
+            limits, counted = _maps_float(u, f, div, bufs)
+        diff = _difference(u, f, diff_out)
     return ThesisMaps(bufs["red"], bufs["green"], bufs["blue"], bufs["rgb"], diff,
                       phi, sign, counted, limits, None if counted is not None else (u, f))
 
 
-def _output_buffers(out, shape) -> dict:
-    bufs = {}
+def _output_buffers(out, shape, *, difference_dtype=None) -> dict:
+    """The maps' buffers: those given in ``out`` (checked), the others new, in one block
+    (:func:`estimator._kernels.new_arrays`) with, when ``difference_dtype`` is given and
+    ``out`` has none, the difference image's."""
+    bufs, missing = {}, []
     for key in MAP_KEYS:
         arr = None if out is None else out.get(key)
         if arr is None:
-            arr = np.empty(shape, dtype=np.float64)
+            missing.append(key)
         elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
               or not arr.flags.c_contiguous or not arr.flags.writeable):
             raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
                              f"shape {shape}")
-        bufs[key] = arr
+        else:
+            bufs[key] = arr
+    specs = [(shape, np.float64)] * len(missing)
+    if difference_dtype is not None and (out is None or out.get("difference") is None):
+        missing.append("difference")
+        specs.append((shape + (3,), difference_dtype))
+    if missing:
+        bufs.update(zip(missing, _kernels.new_arrays(specs)))
     return bufs
 
 
@@ -294,8 +320,8 @@ def _scaled_table(div: float) -> np.ndarray:
 
 
 # Quiet NaNs whose payload says which infinity they stand for (the provisional tables).
-_NAN_PLUS_INF = np.uint64(0x7FF8000000000001)
-_NAN_MINUS_INF = np.uint64(0x7FF8000000000002)
+_NAN_PLUS_INF = np.uint64(_kernels.NAN_PLUS_INF)
+_NAN_MINUS_INF = np.uint64(_kernels.NAN_MINUS_INF)
 
 
 @lru_cache(maxsize=16)
@@ -413,21 +439,114 @@ def _maps_uint8(u, f, div, bufs):
     return limits, None
 
 
+def _no_zeros_counted():
+    zero = {c: 0 for c in CHANNELS}
+    return {f"{c}.{s}": 0 for c in CHANNELS for s in ("+inf", "-inf")}, zero
+
+
+def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
+    """The 8-bit path in one compiled pass (:mod:`estimator._kernels`): the same table values
+    and the same sums as :func:`_maps_uint8`, the difference image written in the same pass.
+
+    No zero code anywhere (checked chunk by chunk inside the pass): done, limits found from
+    the maps on first use. Otherwise a second pass also marks which code pairs occur (the
+    appendix's min and max over all three channels are the extremes of log(f/u) over them:
+    the same doubles, as the tables hold them) and where the NaNs are; those that stand for
+    +-inf are then replaced by the limits."""
+    h, w = u.shape[:2]
+    diff = _difference_buffer(u, diff_out)
+    work = diff if diff.flags.c_contiguous else np.empty(diff.shape, diff.dtype)
+    uc, fc, dc = _kernels.flat(u), _kernels.flat(f), work.reshape(-1)
+    prov = [_provisional_table(div[c]) for c in CHANNELS]
+    outs = [bufs[k].reshape(-1) for k in MAP_KEYS]
+    flags = np.zeros(_kernels.n_chunks(h * w), dtype=np.uint8)
+    pos, seen = _scratch()
+    first = kern.thesis_u8(uc, fc, *prov, *outs, dc, seen, flags, pos, False)
+    if first < 0:
+        limits, counted = None, _no_zeros_counted()
+    else:
+        seen.fill(0)
+        n_nan = kern.thesis_u8(uc, fc, *prov, *outs, dc, seen, flags, pos, True)
+        occurring = _log_ratio_table()[seen.view(bool)]     # log(f/u) of the pairs that occur
+        finite = occurring[np.isfinite(occurring)]
+        if finite.size:
+            limits = _limits(float(finite.min()), float(finite.max()), div)
+        elif np.isinf(occurring).any():
+            raise _no_finite_error()
+        else:
+            limits = _limits(np.nan, np.nan, div)
+        lim = np.array([limits[c][s] for c in CHANNELS for s in (0, 1)], dtype=np.float64)
+        bits = [o.view(np.uint64) for o in outs[:3]]
+        if n_nan <= pos.size:
+            kern.thesis_replace_at(*outs, *bits, pos[:n_nan], lim)
+        else:
+            kern.thesis_replace(*outs, *bits, flags, lim)
+        counted = None
+    if work is not diff:
+        np.copyto(diff, work)
+    return limits, counted, diff
+
+
+_NAN_POSITIONS = 1 << 16    # pixels with a NaN remembered for the replacement (else chunks)
+_SCRATCH = threading.local()
+
+
+def _scratch():
+    """This thread's scratch arrays (kept: no page faults a frame; one set per thread, as
+    the kernels release the GIL): positions of NaN pixels, and the code pairs seen."""
+    pos = getattr(_SCRATCH, "pos", None)
+    if pos is None or pos.size != _NAN_POSITIONS:
+        pos = _SCRATCH.pos = np.empty(_NAN_POSITIONS, dtype=np.int64)
+    seen = getattr(_SCRATCH, "seen", None)
+    if seen is None:
+        seen = _SCRATCH.seen = np.zeros(65536, dtype=np.uint8)
+    return pos, seen
+
+
+def _difference_buffer(u, out):
+    """out['difference'] checked (as :func:`_difference` does), or a new int16 array."""
+    if out is None:
+        return np.empty(u.shape, dtype=np.int16)
+    if not (isinstance(out, np.ndarray) and out.shape == u.shape and out.dtype == np.int16
+            and out.flags.writeable):
+        raise InputError(f"out['difference'] must be a writeable int16 array of shape {u.shape}")
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # The uniform entry point
+
+
+def _valid_buffer(v, shape):
+    if v is None:
+        return np.empty(shape, dtype=bool)
+    if not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
+            and v.flags.writeable):
+        raise InputError(f"out['valid'] must be a writeable bool array of shape {shape}")
+    return v
 
 
 def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str = "appendix",
         crop: bool = False, channel: str = "red", out: dict | None = None):
     """:func:`estimate` as an :class:`~estimator.result.EstimateResult` (primary: ``channel``,
-    the red map by default: "the analysis focuses on the R matrices")."""
+    the red map by default: "the analysis focuses on the R matrices"). ``out`` as for
+    :func:`estimate`, and optionally ``out["valid"]``, an H x W bool array for the mask."""
     from .result import EstimateResult
 
     check_choice(channel, MAP_KEYS, name="thesis primary map")
-    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop, out=out)
+    v_out = None if out is None else out.get("valid")
+    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop,
+                 out=None if out is None else {k: a for k, a in out.items() if k != "valid"})
     maps = {k: m[k] for k in MAP_KEYS}
     prim = maps[channel]
-    valid = ~np.isnan(prim)
+    valid = _valid_buffer(v_out, prim.shape)
+    if m.counted is not None and not any(m.counted[1].values()):
+        valid.fill(True)                 # no 0/0 anywhere (counted in the pass): no NaN
+        n_nan = 0
+    else:
+        np.isnan(prim, out=valid)
+        np.logical_not(valid, out=valid)
+        n_nan = int(prim.size - np.count_nonzero(valid))
     sense = -1 if sign == "appendix" else 1
     phi_txt = ", ".join(f"{c} {m.phi_per_m[c]:.5g}" for c in CHANNELS)
     notes = (
@@ -443,6 +562,6 @@ def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str =
     info = {"phi_per_m": m.phi_per_m, "sign": sign,
             "coefficients": coefficients if isinstance(coefficients, str) else "custom"}
     return EstimateResult("thesis", maps, channel, sense, valid,
-                          {"zero_over_zero": int(prim.size - np.count_nonzero(valid))},
+                          {"zero_over_zero": n_nan},
                           "relative", notes, info,
                           {"difference": m.difference, "thesis_maps": m})

@@ -13,15 +13,24 @@ Files (``<f>`` for each filter; the first filter's images are also ``filtered.*`
 ``ground_truth.exr``        range, z, depth, sun_path, path (m), normal.X/Y/Z, object_id, valid
 ``meta.json``               resolved scene, seeds, versions, variant, timings, ISP per image
 ==========================  =========================================================
+
+``write_render(..., timings_file="timing.json")`` moves the wall-clock timings (and facts about
+the host) out of ``meta.json`` into that file, so that every other file depends only on the
+inputs and can be checksummed (datasets do); ``before_commit`` lets a caller add files of its own
+to the temporary folder before the rename, so they appear atomically with the rest.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import platform
 import shutil
+import socket
+import sys
 import tempfile
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -55,6 +64,21 @@ def image_files(filters: list[str], jpeg: bool) -> dict[str, dict[str, str]]:
         if i == 0:
             out["filtered"] = {"linear_file": "filtered.exr", "file": f"filtered.{ext}", "filter": f}
     return out
+
+
+def host_facts() -> dict:
+    """Where and how a render ran: goes with timings, never into checksummed files."""
+    return {"hostname": socket.gethostname(), "platform": platform.platform(),
+            "python": platform.python_version(), "cpu_count": os.cpu_count(), "pid": os.getpid(),
+            "drjit_threads": _drjit_threads()}
+
+
+def _drjit_threads() -> int | None:
+    dr = sys.modules.get("drjit")     # only if the render imported it; never imports it here
+    try:
+        return int(dr.thread_count()) if dr is not None else None
+    except Exception:  # an uninitialised backend: not worth failing a write over
+        return None
 
 
 def build_meta(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int) -> dict:
@@ -106,9 +130,20 @@ def process(result: RenderResult):
     return processed, {k: v.meta() for k, v in processed.items()}, isp_seed
 
 
-def write_render(result: RenderResult, out_dir, *, overwrite: bool = False) -> Path:
-    """Write every file of a render to ``out_dir`` atomically; returns the folder."""
+def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timings_file: str | None = None,
+                 before_commit: Callable[[Path], None] | None = None) -> Path:
+    """Write every file of a render to ``out_dir`` atomically; returns the folder.
+
+    ``timings_file``: None keeps ``timings_s`` in meta.json (what ``colorshift render`` writes); a
+    file name puts ``{"timings_s": ..., "host": host_facts()}`` in that file instead and leaves
+    them out of meta.json, which then depends only on the scene and its seeds.
+    ``before_commit(tmp_dir)``: called once every file is in the temporary folder, just before it
+    is renamed to ``out_dir``; what it writes there appears together with the rest.
+    """
     out = Path(out_dir)
+    if timings_file is not None and (Path(timings_file).name != timings_file or timings_file == "meta.json"
+                                     or not timings_file.endswith(".json")):
+        raise InputError(f"timings_file must be a plain .json file name other than meta.json, not {timings_file!r}")
     if out.exists() and any(out.iterdir()) and not overwrite:
         raise InputError(f"output folder {out} exists and is not empty; choose another or pass --overwrite")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -125,7 +160,12 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False) -> P
             else:
                 imageio.write_png(tmp / info["file"], np.asarray(img.pixels))
         imageio.write_exr(tmp / "ground_truth.exr", result.ground_truth)
+        if timings_file is not None:
+            timings = {"timings_s": meta.pop("timings_s"), "host": host_facts()}
+            (tmp / timings_file).write_text(json.dumps(timings, indent=2, default=_json_default))
         (tmp / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+        if before_commit is not None:
+            before_commit(tmp)
         if out.exists():
             old = out.with_name(f".{out.name}.old")
             if old.exists():

@@ -34,7 +34,7 @@ from sim.errors import InputError
 from .dataset_manifest import (DATASET_JSON, DATASET_SCHEMA, GROUND_TRUTH_MAPS, LOCK_FILE, MANIFEST_CSV,
                                MANIFEST_PARQUET, SAMPLE_JSON, SAMPLES_DIR, UNCHECKSUMMED, manifest_row,
                                read_dataset_json, sample_dir, sha256_file, write_manifest)
-from .dataset_spec import DatasetSpec, load_dataset_spec, plan_sample
+from .dataset_spec import DatasetSpec, describe_sample, load_dataset_spec, parse_dataset_spec, plan_sample
 from .dataset_worker import NUMPY_THREAD_VARS, SampleJob, init_process, render_sample
 from .report_io import atomic_write_json, read_json
 
@@ -213,14 +213,19 @@ def default_workers() -> int:
 
 def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str | None = None,
              threads_per_worker: int = 1, seed: int | None = None, progress: bool = True) -> GenerateSummary:
-    """Generate (or finish) the dataset of ``spec_path`` in ``out_dir``.
+    """Generate (or finish) the dataset of ``spec_path`` (a file, or a parsed :class:`DatasetSpec`)
+    in ``out_dir``.
 
     ``workers``: local processes (default: the CPUs this process may use); ``scheduler``: a Dask
-    scheduler address instead; ``seed`` replaces the spec's root seed.
+    scheduler address instead; ``seed`` replaces the spec's root seed. A script that calls this
+    with the local pool needs the usual ``if __name__ == "__main__":`` guard (``spawn``).
     """
     t0 = time.perf_counter()
     _check_options(workers, scheduler, threads_per_worker)
-    spec = load_dataset_spec(spec_path, seed=seed)
+    if isinstance(spec_path, DatasetSpec):
+        spec = spec_path if seed is None else parse_dataset_spec(spec_path.raw, path=spec_path.path, seed=seed)
+    else:
+        spec = load_dataset_spec(spec_path, seed=seed)
     plans = [plan_sample(spec, i) for i in range(spec.n_samples)]   # every scene checked up front
     out = Path(out_dir).resolve()
     info = dataset_info(spec)
@@ -230,8 +235,9 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
         if not (out / DATASET_JSON).is_file():
             raise InputError(f"--out {out} exists, is not empty and holds no dataset; choose an empty or new folder")
         _check_resumable(out, info)
-    else:
-        _resolve_first(plans[0])       # a scene that cannot be built fails before anything is written
+    # Every scene still to render is built once here (no Mitsuba; ~20 ms each, 1-2 % of a render), so
+    # a combination the scene builder refuses fails before anything is written, not hours into a run.
+    _resolve_all([p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()], progress)
     out.mkdir(parents=True, exist_ok=True)
     with _locked(out):
         if not (out / DATASET_JSON).is_file():
@@ -256,15 +262,19 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
                            backend, n_workers)
 
 
-def _resolve_first(plan) -> None:
+def _resolve_all(plans, progress: bool) -> None:
+    from tqdm import tqdm
+
     from sim.scene.resolve import resolve
 
-    spec = copy.deepcopy(plan.scene)
-    spec["scene"]["base_dir"] = plan.base_dir
-    try:
-        resolve(spec)
-    except InputError as exc:
-        raise InputError(f"dataset sample {plan.index}: {exc}") from None
+    for plan in tqdm(plans, unit="scene", desc="checking scenes", delay=2.0, disable=not progress,
+                     file=sys.stderr, leave=False):
+        spec = copy.deepcopy(plan.scene)
+        spec["scene"]["base_dir"] = plan.base_dir
+        try:
+            resolve(spec)
+        except InputError as exc:
+            raise InputError(f"{describe_sample(plan.index, plan.params)}: {exc}") from None
 
 
 def _row(out: Path, plan) -> dict:
@@ -274,8 +284,11 @@ def _row(out: Path, plan) -> dict:
     return manifest_row(out, read_json(path), sha256_file(path), path.stat().st_size)
 
 
-def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, name: str) -> None:
-    """Submit at most ``window`` jobs at a time; on the first failure cancel the rest and raise."""
+def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, name: str,
+         task=render_sample) -> None:
+    """Submit at most ``window`` jobs at a time; on the first failure cancel the rest and raise.
+
+    ``task`` is :func:`~validation.dataset_worker.render_sample` except in tests of this loop."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, initial=done, unit="sample", desc=name, disable=not progress, file=sys.stderr,
@@ -289,7 +302,7 @@ def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, 
                 job = next(pending, None)
                 if job is None:
                     break
-                running[executor.submit(render_sample, job)] = job
+                running[executor.submit(task, job)] = job
             if not running:
                 break
             finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)

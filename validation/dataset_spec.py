@@ -43,7 +43,6 @@ import tomllib
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -381,6 +380,12 @@ def _grid_values(spec: DatasetSpec, point: int) -> dict:
     return out
 
 
+def describe_sample(index: int, params: dict) -> str:
+    """``dataset sample 3 (water.type="I", camera.depth_m=4.2)``: for error messages."""
+    shown = ", ".join(f"{k}={json.dumps(v)}" for k, v in params.items())
+    return f"dataset sample {index}" + (f" ({shown})" if shown else "")
+
+
 def plan_sample(spec: DatasetSpec, index: int) -> SamplePlan:
     """Sample ``index``'s scene: base scene, [set], its grid point, its draws, its seeds; checked."""
     if not 0 <= index < spec.n_samples:
@@ -399,8 +404,7 @@ def plan_sample(spec: DatasetSpec, index: int) -> SamplePlan:
     try:
         scene = check_scene_dict(raw)
     except InputError as exc:
-        shown = ", ".join(f"{k}={json.dumps(v)}" for k, v in params.items())
-        raise InputError(f"dataset sample {index}{' (' + shown + ')' if shown else ''}: {exc}") from None
+        raise InputError(f"{describe_sample(index, params)}: {exc}") from None
     scene["scene"]["file"] = spec.scene_ref
     scene["scene"]["base_dir"] = os.path.relpath(spec.scene_path.parent, spec.path.parent)
     return SamplePlan(index=index, sample_id=spec.sample_id(index), grid_point=point, repeat=repeat,

@@ -204,6 +204,17 @@ def test_cli_bad_spec_leaves_nothing(run_cli, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
 
 
+def test_cli_a_scene_the_builder_refuses_fails_before_anything_is_written(run_cli, tmp_path):
+    # check_scene_dict accepts each key alone; resolve refuses chlorophyll for a Jerlov type
+    spec = _spec(tmp_path, 'seed = 1\n[set]\n"water.chlorophyll_mg_m3" = 1.0\n'
+                           '[grid]\n"water.type" = ["custom", "custom", "I"]\n')
+    out = tmp_path / "never"
+    code, _, err = run_cli("dataset", "generate", spec, "--out", out, "--quiet")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert 'dataset sample 2 (water.type="I"): water.chlorophyll_mg_m3 applies only to' in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
+
+
 @pytest.mark.parametrize("args, match", [
     (["--workers", "0"], "--workers must be from 1"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers sets the local process pool"),
@@ -235,3 +246,74 @@ def test_verify_and_open_refuse_what_is_not_a_dataset(run_cli, tmp_path):
     assert code == 2 and "is not a dataset" in err
     with pytest.raises(InputError, match="is not a dataset"):
         datasets.open(tmp_path)
+
+
+def _jobs(n):
+    from types import SimpleNamespace
+
+    return [SimpleNamespace(plan=SimpleNamespace(index=i, sample_id=f"s{i:06d}")) for i in range(n)]
+
+
+def test_the_run_loop_stops_at_the_first_failure_and_names_the_sample():
+    import concurrent.futures as cf
+    import threading
+
+    from validation.dataset_run import _run
+
+    ran = []
+    lock = threading.Lock()
+
+    def task(job):
+        with lock:
+            ran.append(job.plan.index)
+        if job.plan.index == 3:
+            raise InputError("objects.0 reaches 0.20 m above the surface")
+        return {}
+
+    with cf.ThreadPoolExecutor(2) as ex:
+        with pytest.raises(InputError, match=r"dataset sample 3 \(s000003\): objects.0 reaches .* are kept"):
+            _run(ex, _jobs(50), total=50, done=0, window=4, progress=False, name="t", task=task)
+    assert 3 in ran and len(ran) < 12          # nothing submitted after the failure but the window
+
+    def ok(job):
+        with lock:
+            ran.append(job.plan.index)
+        return {}
+
+    ran.clear()
+    with cf.ThreadPoolExecutor(2) as ex:
+        _run(ex, _jobs(20), total=20, done=0, window=4, progress=False, name="t", task=ok)
+    assert sorted(ran) == list(range(20))     # negative control: without a failure every job runs
+
+
+def test_a_dead_worker_becomes_a_one_line_resumable_error():
+    import concurrent.futures as cf
+    from concurrent.futures.process import BrokenProcessPool
+
+    from validation.dataset_run import DatasetError, _run
+
+    def task(job):
+        raise BrokenProcessPool("A process in the process pool was terminated abruptly")
+
+    with cf.ThreadPoolExecutor(1) as ex:
+        with pytest.raises(DatasetError, match="a worker process died .* run the same command again to resume"):
+            _run(ex, _jobs(3), total=3, done=0, window=2, progress=False, name="t", task=task)
+
+
+def test_the_readme_example_spec_plans_and_builds():
+    import copy
+    import re
+    import tomllib
+
+    from sim.scene.resolve import resolve
+    from validation.dataset_spec import parse_dataset_spec
+
+    text = (ROOT / "scenes" / "datasets" / "README.md").read_text()
+    block = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
+    spec = parse_dataset_spec(tomllib.loads(block), path=ROOT / "scenes" / "datasets" / "example.toml")
+    assert spec.n_samples == 90
+    for i in (0, 45, 89):
+        plan = plan_sample(spec, i)
+        scene = copy.deepcopy(plan.scene)
+        scene["scene"]["base_dir"] = plan.base_dir
+        resolve(scene)

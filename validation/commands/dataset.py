@@ -79,6 +79,14 @@ def verify(directory, quiet):
     for p in problems:
         click.echo(str(p))
     if problems:
-        click.echo(f"{directory}: {len(problems)} problem(s)", err=True)
-        raise click.exceptions.Exit(1)
+        raise _NotWhole(f"{directory}: {len(problems)} problem(s)")
     click.echo(f"{directory}: whole")
+
+
+class _NotWhole(click.ClickException):
+    """Exit status 1 with a one-line summary (click returns, not raises, a plain Exit here)."""
+
+    exit_code = 1
+
+    def show(self, file=None):
+        click.echo(f"colorshift: {self.message}", err=True)

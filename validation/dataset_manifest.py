@@ -18,6 +18,7 @@ workers or a Dask cluster, give byte-identical files. ``dataset.json``, ``manife
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -75,6 +76,24 @@ BASE_COLUMNS = ("index", "sample_id", "dir", "grid_point", "repeat", "seed_root"
                 "integrator", "filters")
 TAIL_COLUMNS = ("files", "n_files", "bytes", "ground_truth_maps")
 VERSION_PACKAGES = ("colorshift", "mitsuba", "drjit", "numpy", "colour-science", "jerlov", "trimesh")
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """sha256 over the simulator's code and data (``sim/``) and the modules that shape a sample's
+    files: a resume, and every worker, must run the same code as the run that started a dataset,
+    or its samples would silently mix two versions (``versions()`` alone says 0.1.0 for both)."""
+    import sim
+
+    sim_root = Path(sim.__file__).parent
+    here = Path(__file__).parent
+    files = sorted(p for p in sim_root.rglob("*") if p.is_file() and p.suffix in (".py", ".csv"))
+    files += [here / f"dataset_{m}.py" for m in ("spec", "manifest", "worker")]
+    h = hashlib.sha256()
+    for p in files:
+        rel = p.relative_to(sim_root.parent) if p.is_relative_to(sim_root.parent) else Path(p.name)
+        h.update(str(rel).encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def sha256_file(path, *, chunk_bytes: int = 1 << 20) -> str:

@@ -32,13 +32,15 @@ from pathlib import Path
 from sim.errors import InputError
 
 from .dataset_manifest import (DATASET_JSON, DATASET_SCHEMA, GROUND_TRUTH_MAPS, LOCK_FILE, MANIFEST_CSV,
-                               MANIFEST_PARQUET, SAMPLE_JSON, SAMPLES_DIR, UNCHECKSUMMED, manifest_row,
+                               MANIFEST_PARQUET, SAMPLE_JSON, SAMPLES_DIR, UNCHECKSUMMED, code_fingerprint, manifest_row,
                                read_dataset_json, sample_dir, sha256_file, write_manifest)
 from .dataset_spec import DatasetSpec, describe_sample, load_dataset_spec, parse_dataset_spec, plan_sample
 from .dataset_worker import NUMPY_THREAD_VARS, SampleJob, init_process, render_sample
 from .report_io import atomic_write_json, read_json
 
 MAX_WORKERS = 256
+#: Without a progress bar (--quiet), one progress line per this many seconds, for log files.
+LOG_EVERY_S = 60.0
 
 
 class DatasetError(RuntimeError):
@@ -88,6 +90,7 @@ def dataset_info(spec: DatasetSpec) -> dict:
                       "excluded": list(UNCHECKSUMMED)},
         "ground_truth_maps": GROUND_TRUTH_MAPS,
         "versions": versions(),
+        "code_sha256": code_fingerprint(),
     }
 
 
@@ -99,6 +102,9 @@ def _check_resumable(out: Path, info: dict) -> None:
                 else "spec")
         raise InputError(f"{out} holds a dataset made with a different {what}; use another --out "
                          "(or delete it) to make this one")
+    if old.get("code_sha256") != info["code_sha256"]:
+        raise InputError(f"{out} was started with other colorshift code (sim/ or the dataset modules changed); "
+                         "resuming would mix samples of two versions: use another --out")
     if old.get("versions") != info["versions"]:
         diff = [f"{k} {old.get('versions', {}).get(k)} -> {v}" for k, v in info["versions"].items()
                 if old.get("versions", {}).get(k) != v]
@@ -250,7 +256,8 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
                 (out / name).unlink(missing_ok=True)
         backend = "dask" if scheduler else "process-pool"
         n_workers = None if scheduler else min(workers or default_workers(), max(1, len(todo)))
-        jobs = [SampleJob(str(out), p, threads_per_worker, backend) for p in todo]
+        jobs = [SampleJob(str(out), p, threads_per_worker, backend, info["code_sha256"], info["versions"])
+                for p in todo]
         if jobs:
             ctx = dask_executor(scheduler) if scheduler else process_pool(n_workers, threads_per_worker)
             window = 64 if scheduler else 2 * n_workers
@@ -284,15 +291,40 @@ def _row(out: Path, plan) -> dict:
     return manifest_row(out, read_json(path), sha256_file(path), path.stat().st_size)
 
 
+class _Progress:
+    """A tqdm bar (rate, ETA) or, for log files, a plain line every ``log_every_s`` seconds."""
+
+    def __init__(self, *, total: int, done: int, name: str, bar: bool, log_every_s: float = LOG_EVERY_S):
+        from tqdm import tqdm
+
+        self.total, self.count, self.first, self.name = total, done, done, name
+        self.log_every_s = log_every_s
+        self.t0 = self.last = time.monotonic()
+        self.bar = tqdm(total=total, initial=done, unit="sample", desc=name, file=sys.stderr,
+                        dynamic_ncols=True, smoothing=0.1) if bar else None
+
+    def update(self) -> None:
+        self.count += 1
+        if self.bar is not None:
+            self.bar.update(1)
+        elif time.monotonic() - self.last >= self.log_every_s:
+            self.last = time.monotonic()
+            per_min = 60.0 * (self.count - self.first) / max(self.last - self.t0, 1e-9)
+            eta = (self.total - self.count) / per_min if per_min > 0 else float("inf")
+            print(f"{time.strftime('%H:%M:%S')} {self.name}: {self.count}/{self.total} samples, "
+                  f"{per_min:.1f} samples/min, ETA {eta:.0f} min", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, name: str,
          task=render_sample) -> None:
     """Submit at most ``window`` jobs at a time; on the first failure cancel the rest and raise.
 
     ``task`` is :func:`~validation.dataset_worker.render_sample` except in tests of this loop."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, initial=done, unit="sample", desc=name, disable=not progress, file=sys.stderr,
-               dynamic_ncols=True, smoothing=0.1)
+    bar = _Progress(total=total, done=done, name=name, bar=progress)
     pending = iter(jobs)
     running: dict = {}
     failure: tuple | None = None
@@ -312,7 +344,7 @@ def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, 
                     continue
                 exc = fut.exception()
                 if exc is None:
-                    bar.update(1)
+                    bar.update()
                 elif failure is None:
                     failure = (job, exc)
                     for other in running:

@@ -24,20 +24,22 @@ import json
 import os
 import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from sim.errors import InputError
 
-from .dataset_manifest import (SAMPLE_JSON, TIMING_JSON, checksum_folder, fsync_folder_files, sample_dir,
-                               sample_record, write_json_file)
+from .dataset_manifest import (SAMPLE_JSON, TIMING_JSON, checksum_folder, code_fingerprint, fsync_folder_files,
+                               sample_dir, sample_record, write_json_file)
 
 #: Environment variables that cap numpy's BLAS/OpenMP threads; set before a worker imports numpy.
 NUMPY_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
                      "VECLIB_MAXIMUM_THREADS")
 _PR_SET_PDEATHSIG = 1
 _THREADS: int | None = None
+_RENDER_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,8 @@ class SampleJob:
     plan: object            # validation.dataset_spec.SamplePlan
     threads: int            # Dr.Jit threads of the worker process
     backend: str            # "process-pool" or "dask": recorded in timing.json
+    code_sha256: str        # the client's code_fingerprint(): a worker running other code refuses
+    versions: dict          # the client's package versions: likewise
 
 
 def init_process(threads: int, die_with_parent: bool = False) -> None:
@@ -73,13 +77,32 @@ def init_process(threads: int, die_with_parent: bool = False) -> None:
 
 
 def render_sample(job: SampleJob) -> dict:
-    """Render and write one sample; returns a small summary (status, seconds, host)."""
+    """Render and write one sample; returns a small summary (status, seconds, host).
+
+    One render at a time per process: a Dask worker with several threads would otherwise run
+    Mitsuba concurrently in one process, which the project has never tested."""
+    with _RENDER_LOCK:
+        return _render_sample(job)
+
+
+def _check_same_software(job: SampleJob) -> None:
+    from sim.render.output import versions
+
+    if code_fingerprint() != job.code_sha256 or versions() != job.versions:
+        import socket
+
+        raise InputError(f"the worker on {socket.gethostname()} runs other colorshift code or package versions "
+                         "than the generate command; install the same environment on every worker")
+
+
+def _render_sample(job: SampleJob) -> dict:
     init_process(job.threads)
     t0 = time.perf_counter()
     plan = job.plan
     target = sample_dir(job.out_dir, plan.sample_id)
     if (target / SAMPLE_JSON).is_file():
         return _summary(plan, "exists", t0)
+    _check_same_software(job)
 
     from sim.render.output import write_render
     from sim.render.render import Renderer

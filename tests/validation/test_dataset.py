@@ -157,12 +157,36 @@ def test_kill_9_mid_run_then_the_same_command_resumes_to_the_same_dataset(refere
     assert code == 0 and "already there" in stdout and tree(out) == tree(reference)
 
 
-def test_resume_refuses_another_seed(reference, tmp_path, run_cli):
+@pytest.mark.parametrize("change, match", [
+    (None, "different root seed"),
+    (lambda info: info.update(code_sha256="0" * 64), "other colorshift code"),
+    (lambda info: info["versions"].update(mitsuba="3.0.0"), "mitsuba 3.0.0 -> "),
+])
+def test_resume_refuses_another_seed_code_or_versions(reference, tmp_path, run_cli, change, match):
     out = tmp_path / "copy"
     shutil.copytree(reference, out)
-    code, _, err = run_cli("dataset", "generate", SMOKE, "--out", out, "--seed", "5", "--quiet")
-    assert code == 2 and "different root seed" in err
-    assert tree(out) == tree(reference)
+    args = ["--seed", "5"] if change is None else []
+    if change is not None:
+        info = json.loads((out / "dataset.json").read_text())
+        change(info)
+        (out / "dataset.json").write_text(json.dumps(info))
+    before = tree(out)
+    code, _, err = run_cli("dataset", "generate", SMOKE, "--out", out, "--quiet", *args)
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+    assert tree(out) == before
+
+
+def test_a_worker_with_other_software_refuses_to_render(reference):
+    from validation.dataset_manifest import code_fingerprint
+    from validation.dataset_spec import load_dataset_spec, plan_sample
+    from validation.dataset_worker import SampleJob, _check_same_software
+
+    from sim.render.output import versions
+
+    plan = plan_sample(load_dataset_spec(SMOKE), 0)
+    _check_same_software(SampleJob(str(reference), plan, 1, "dask", code_fingerprint(), versions()))
+    with pytest.raises(InputError, match="runs other colorshift code or package versions"):
+        _check_same_software(SampleJob(str(reference), plan, 1, "dask", "0" * 64, versions()))
 
 
 def test_verify_catches_a_deleted_a_truncated_and_an_altered_file(reference, tmp_path, run_cli):

@@ -1,6 +1,7 @@
 """Dataset specs without rendering: seeding, grid order, draws, bad input, ground-truth checks."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -317,3 +318,17 @@ def test_the_readme_example_spec_plans_and_builds():
         scene = copy.deepcopy(plan.scene)
         scene["scene"]["base_dir"] = plan.base_dir
         resolve(scene)
+
+
+def test_quiet_progress_writes_plain_log_lines(capsys):
+    from validation.dataset_run import _Progress
+
+    p = _Progress(total=10, done=4, name="smoke", bar=False, log_every_s=0.0)
+    p.update()
+    p.update()
+    p.close()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and re.search(r"smoke: 6/10 samples, [\d.]+ samples/min, ETA \d+ min", err[1]), err
+    quiet = _Progress(total=10, done=0, name="smoke", bar=False, log_every_s=3600.0)
+    quiet.update()
+    assert capsys.readouterr().err == ""

@@ -33,7 +33,8 @@ def dataset():
 @click.option("--seed", type=int, default=None,
               help="Root seed, replacing the spec's `seed` (same spec and seed: the same dataset, bit for bit).")
 @click.option("--quiet", is_flag=True,
-              help="No progress bar (for logs): only the closing summary line and errors.")
+              help="No progress bar, for log files: one plain progress line (count, rate, ETA) on "
+                   "stderr per minute, the closing summary line and errors.")
 def generate(spec, out_dir, workers, threads_per_worker, scheduler, seed, quiet):
     """Render every sample of SPEC (a dataset spec TOML) into --out.
 

@@ -328,13 +328,15 @@ def parse_dataset_spec(raw: dict, *, path: Path, seed: int | None = None) -> Dat
             seen[k] = where
     for k, v in sets.items():
         scene_key(k, base_raw, "set")
+    # [grid] and [random] object keys refer to the object list as [set] leaves it
+    effective = {**base_raw, "objects": sets["objects"]} if isinstance(sets.get("objects"), list) else base_raw
     for k, values in grid.items():
-        scene_key(k, base_raw, "grid")
+        scene_key(k, effective, "grid")
         if not isinstance(values, list) or not values:
             raise InputError(f"dataset spec [grid] {k} must be a non-empty list of values, not {values!r}")
     randoms = []
     for k, table in rand.items():
-        key = scene_key(k, base_raw, "random")
+        key = scene_key(k, effective, "random")
         if not isinstance(table, dict):
             raise InputError(f"dataset spec [random] {k} must be a distribution such as "
                              f"{{ uniform = [1.0, 5.0] }} or {{ choice = [...] }}, not {table!r}")

@@ -332,3 +332,14 @@ def test_quiet_progress_writes_plain_log_lines(capsys):
     quiet = _Progress(total=10, done=0, name="smoke", bar=False, log_every_s=3600.0)
     quiet.update()
     assert capsys.readouterr().err == ""
+
+
+def test_object_keys_follow_the_object_list_set_replaces(tmp_path):
+    body = ('seed = 1\n[set]\nobjects = [{ kind = "plane", material = "grey50" }]\n'
+            '[random]\n"objects.0.yaw_deg" = { uniform = [-30.0, 30.0] }\n')
+    spec = load_dataset_spec(_spec(tmp_path, body))
+    scene = plan_sample(spec, 0).scene
+    assert len(scene["objects"]) == 1 and scene["objects"][0]["kind"] == "plane"
+    assert -30 <= scene["objects"][0]["yaw_deg"] <= 30
+    with pytest.raises(InputError, match="no object 1; the base scene has 1"):
+        load_dataset_spec(_spec(tmp_path, body.replace("objects.0.yaw", "objects.1.yaw"), "b.toml"))

@@ -51,7 +51,7 @@ def generate(spec, out_dir, workers, threads_per_worker, scheduler, seed, quiet)
         summary = run(spec, out_dir, workers=workers, scheduler=scheduler,
                       threads_per_worker=threads_per_worker, seed=seed, progress=not quiet)
     except DatasetError as exc:
-        raise click.ClickException(str(exc)) from None
+        raise _Failed(str(exc)) from None
     if not summary.rendered:
         click.echo(f"dataset {summary.out_dir}: all {summary.n_samples} samples already there; manifest rewritten "
                    f"in {summary.seconds:.1f} s")
@@ -84,10 +84,15 @@ def verify(directory, quiet):
     click.echo(f"{directory}: whole")
 
 
-class _NotWhole(click.ClickException):
-    """Exit status 1 with a one-line summary (click returns, not raises, a plain Exit here)."""
+class _Failed(click.ClickException):
+    """Exit status 1 with one line, in the CLI's style (click returns, not raises, a plain Exit here)."""
 
     exit_code = 1
+    prefix = "colorshift: error: "
 
     def show(self, file=None):
-        click.echo(f"colorshift: {self.message}", err=True)
+        click.echo(f"{self.prefix}{self.message}", err=True)
+
+
+class _NotWhole(_Failed):
+    prefix = "colorshift: "

@@ -218,12 +218,13 @@ def default_workers() -> int:
 
 
 def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str | None = None,
-             threads_per_worker: int = 1, seed: int | None = None, progress: bool = True) -> GenerateSummary:
+             threads_per_worker: int = 1, seed: int | None = None, progress: bool | str = True) -> GenerateSummary:
     """Generate (or finish) the dataset of ``spec_path`` (a file, or a parsed :class:`DatasetSpec`)
     in ``out_dir``.
 
     ``workers``: local processes (default: the CPUs this process may use); ``scheduler``: a Dask
-    scheduler address instead; ``seed`` replaces the spec's root seed. A script that calls this
+    scheduler address instead; ``seed`` replaces the spec's root seed; ``progress``: True a bar,
+    ``"log"`` a plain line per minute on stderr (``--quiet``), False nothing. A script that calls this
     with the local pool needs the usual ``if __name__ == "__main__":`` guard (``spawn``).
     """
     t0 = time.perf_counter()
@@ -243,7 +244,10 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
         _check_resumable(out, info)
     # Every scene still to render is built once here (no Mitsuba; ~20 ms each, 1-2 % of a render), so
     # a combination the scene builder refuses fails before anything is written, not hours into a run.
-    _resolve_all([p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()], progress)
+    if progress not in (True, False, "log"):
+        raise InputError(f"progress must be True, False or 'log', not {progress!r}")
+    _resolve_all([p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()],
+                 progress is True)
     out.mkdir(parents=True, exist_ok=True)
     with _locked(out):
         if not (out / DATASET_JSON).is_file():
@@ -319,12 +323,13 @@ class _Progress:
             self.bar.close()
 
 
-def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool, name: str,
+def _run(executor, jobs, *, total: int, done: int, window: int, progress: bool | str, name: str,
          task=render_sample) -> None:
     """Submit at most ``window`` jobs at a time; on the first failure cancel the rest and raise.
 
     ``task`` is :func:`~validation.dataset_worker.render_sample` except in tests of this loop."""
-    bar = _Progress(total=total, done=done, name=name, bar=progress)
+    bar = _Progress(total=total, done=done, name=name, bar=progress is True,
+                    log_every_s=LOG_EVERY_S if progress == "log" else float("inf"))
     pending = iter(jobs)
     running: dict = {}
     failure: tuple | None = None

@@ -49,7 +49,7 @@ def generate(spec, out_dir, workers, threads_per_worker, scheduler, seed, quiet)
 
     try:
         summary = run(spec, out_dir, workers=workers, scheduler=scheduler,
-                      threads_per_worker=threads_per_worker, seed=seed, progress=not quiet)
+                      threads_per_worker=threads_per_worker, seed=seed, progress="log" if quiet else True)
     except DatasetError as exc:
         raise _Failed(str(exc)) from None
     if not summary.rendered:

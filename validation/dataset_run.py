@@ -170,7 +170,7 @@ def process_pool(workers: int, threads: int):
     """A local pool of ``workers`` spawned processes, each one Dr.Jit thread (``threads``)."""
     with _numpy_single_threaded():
         ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                    initializer=init_process, initargs=(threads, True))
+                                    initializer=init_process, initargs=(threads, os.getpid()))
         try:
             yield ex
         finally:

@@ -54,16 +54,17 @@ class SampleJob:
     versions: dict          # the client's package versions: likewise
 
 
-def init_process(threads: int, die_with_parent: bool = False) -> None:
+def init_process(threads: int, parent_pid: int | None = None) -> None:
     """Once per worker process: Dr.Jit thread count (before the backend starts) and, for a local
-    pool, death with the parent, so a ``kill -9`` of ``generate`` leaves no orphan rendering on."""
+    pool (``parent_pid`` given), death with the parent, so a ``kill -9`` of ``generate`` leaves no
+    orphan rendering on."""
     global _THREADS
-    if die_with_parent and sys.platform.startswith("linux"):
+    if parent_pid is not None and sys.platform.startswith("linux"):
         try:
             ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
         except (OSError, AttributeError):   # no prctl: orphans finish their sample, which is harmless
             pass
-        if os.getppid() == 1:               # the parent died before prctl took effect
+        if os.getppid() != parent_pid:      # the parent died before prctl took effect
             os._exit(1)
     if _THREADS == threads:
         return

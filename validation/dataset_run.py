@@ -41,6 +41,8 @@ from .report_io import atomic_write_json, read_json
 MAX_WORKERS = 256
 #: Without a progress bar (--quiet), one progress line per this many seconds, for log files.
 LOG_EVERY_S = 60.0
+#: How long to try reaching a Dask scheduler before giving up.
+SCHEDULER_TIMEOUT_S = 20
 
 
 class DatasetError(RuntimeError):
@@ -185,7 +187,7 @@ def dask_executor(address: str):
     except ImportError:
         raise InputError("--scheduler needs Dask distributed: pip install 'colorshift[dask]'") from None
     try:
-        client = Client(address, timeout="20s", set_as_default=False)
+        client = Client(address, timeout=f"{SCHEDULER_TIMEOUT_S}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     try:
@@ -229,6 +231,8 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
     """
     t0 = time.perf_counter()
     _check_options(workers, scheduler, threads_per_worker)
+    if progress not in (True, False, "log"):
+        raise InputError(f"progress must be True, False or 'log', not {progress!r}")
     if isinstance(spec_path, DatasetSpec):
         spec = spec_path if seed is None else parse_dataset_spec(spec_path.raw, path=spec_path.path, seed=seed)
     else:
@@ -244,31 +248,32 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
         _check_resumable(out, info)
     # Every scene still to render is built once here (no Mitsuba; ~20 ms each, 1-2 % of a render), so
     # a combination the scene builder refuses fails before anything is written, not hours into a run.
-    if progress not in (True, False, "log"):
-        raise InputError(f"progress must be True, False or 'log', not {progress!r}")
-    _resolve_all([p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()],
-                 progress is True)
-    out.mkdir(parents=True, exist_ok=True)
-    with _locked(out):
-        if not (out / DATASET_JSON).is_file():
-            atomic_write_json(out / DATASET_JSON, info)
-        (out / SAMPLES_DIR).mkdir(exist_ok=True)
-        _remove_leftovers(out)
-        todo = [p for p in plans if not _is_done(out, p.sample_id)]
-        if todo:
-            for name in (MANIFEST_PARQUET, MANIFEST_CSV):   # a manifest means: every sample is there
-                (out / name).unlink(missing_ok=True)
-        backend = "dask" if scheduler else "process-pool"
-        n_workers = None if scheduler else min(workers or default_workers(), max(1, len(todo)))
-        jobs = [SampleJob(str(out), p, threads_per_worker, backend, info["code_sha256"], info["versions"])
-                for p in todo]
-        if jobs:
-            ctx = dask_executor(scheduler) if scheduler else process_pool(n_workers, threads_per_worker)
-            window = 64 if scheduler else 2 * n_workers
-            with ctx as executor:
-                _run(executor, jobs, total=len(plans), done=len(plans) - len(todo), window=window,
-                     progress=progress, name=spec.name)
-        write_manifest(out, [_row(out, p) for p in plans], spec.varied_keys)
+    missing = [p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()]
+    _resolve_all(missing, progress is True)
+    backend = "dask" if scheduler else "process-pool"
+    n_workers = None if scheduler else min(workers or default_workers(), max(1, len(missing)))
+    if not missing:
+        ctx = contextlib.nullcontext(None)
+    else:    # the backend first, so an unreachable scheduler also leaves nothing behind
+        ctx = dask_executor(scheduler) if scheduler else process_pool(n_workers, threads_per_worker)
+    with ctx as executor:
+        out.mkdir(parents=True, exist_ok=True)
+        with _locked(out):
+            if not (out / DATASET_JSON).is_file():
+                atomic_write_json(out / DATASET_JSON, info)
+            (out / SAMPLES_DIR).mkdir(exist_ok=True)
+            _remove_leftovers(out)
+            todo = [p for p in plans if not _is_done(out, p.sample_id)]
+            if todo:
+                if executor is None:
+                    raise DatasetError(f"samples of {out} disappeared while the run started; run it again")
+                for name in (MANIFEST_PARQUET, MANIFEST_CSV):   # a manifest means: every sample is there
+                    (out / name).unlink(missing_ok=True)
+                jobs = [SampleJob(str(out), p, threads_per_worker, backend, info["code_sha256"],
+                                  info["versions"]) for p in todo]
+                _run(executor, jobs, total=len(plans), done=len(plans) - len(todo),
+                     window=64 if scheduler else 2 * n_workers, progress=progress, name=spec.name)
+            write_manifest(out, [_row(out, p) for p in plans], spec.varied_keys)
     return GenerateSummary(out, len(plans), len(todo), len(plans) - len(todo), time.perf_counter() - t0,
                            backend, n_workers)
 

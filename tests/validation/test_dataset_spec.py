@@ -343,3 +343,13 @@ def test_object_keys_follow_the_object_list_set_replaces(tmp_path):
     assert -30 <= scene["objects"][0]["yaw_deg"] <= 30
     with pytest.raises(InputError, match="no object 1; the base scene has 1"):
         load_dataset_spec(_spec(tmp_path, body.replace("objects.0.yaw", "objects.1.yaw"), "b.toml"))
+
+
+def test_cli_an_unreachable_scheduler_leaves_nothing(run_cli, tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    monkeypatch.setattr("validation.dataset_run.SCHEDULER_TIMEOUT_S", 2)
+    out = tmp_path / "never"
+    code, _, err = run_cli("dataset", "generate", ROOT / "scenes" / "datasets" / "smoke.toml", "--out", out,
+                           "--scheduler", "tcp://127.0.0.1:9", "--quiet")
+    assert code == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()

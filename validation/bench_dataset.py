@@ -23,9 +23,10 @@ Prints samples/min, the speed-up of 2 workers over 1 (goal >= 1.7), whether all 
 identical (they must be), the median per-sample times from timing.json, and writes
 bench_dataset.json.
 
-A speed-up can only be as good as the machine allows, so it first measures the machine's own
-ceiling: a pure-Python loop in 1 and then 2 spawned processes (at most 2x on 2 cores; less when
-the cores are shared with other work). The load average before each run is printed too.
+A speed-up can only be as good as the machine allows, so it first measures, as a reference, what
+the machine gives two CPU-bound processes: a pure-Python loop (a few seconds) in 1 and then 2
+spawned processes (2x at most on 2 cores; less when the cores are shared with other work). The
+load average before each run is printed too.
 Minutes of CPU; never part of the tests.
 """
 
@@ -80,7 +81,8 @@ def _spin(n: int) -> float:
 
 
 def machine_ceiling(n: int = 15_000_000) -> float:
-    """Throughput of 2 processes over 1 for pure CPU work: what any 2-worker speed-up is bounded by."""
+    """Throughput of 2 processes over 1 for pure CPU work: a short, rough reference for a 2-worker
+    speed-up (other work on the machine during those seconds lowers it)."""
     ctx = multiprocessing.get_context("spawn")
     with ctx.Pool(1) as pool:
         one = pool.map(_spin, [n])[0]
@@ -126,7 +128,7 @@ def run(samples: int = 16, out_dir: Path | None = None, rounds: int = 1, log=pri
     disturbed one, so the speed-up is given from the best rounds and per round."""
     ceiling = machine_ceiling()
     log(f"machine: {os.cpu_count()} CPUs; 2 processes of pure Python run at {ceiling:.2f}x one "
-        f"(the ceiling of any 2-worker speed-up here)")
+        f"(a rough reference for a 2-worker speed-up here)")
     spec = _spec_with(samples)
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-dataset-") as tmp:
@@ -148,7 +150,7 @@ def run(samples: int = 16, out_dir: Path | None = None, rounds: int = 1, log=pri
     one, two, ref = (best[c[0]] for c in CONFIGS)
     ratio = two / one
     log(f"best of {rounds} round(s): 1 worker {one:.1f}, 2 workers {two:.1f} samples/min: speed-up {ratio:.2f}x "
-        f"(goal >= 1.7; machine ceiling {ceiling:.2f}x); 2 workers over 1 worker x 2 threads ({ref:.1f}): "
+        f"(goal >= 1.7; pure-Python reference {ceiling:.2f}x); 2 workers over 1 worker x 2 threads ({ref:.1f}): "
         f"{two / ref:.2f}x")
     log(f"datasets identical across all {len(rows)} runs: {'yes' if identical else 'NO'}")
     report = {"spec": SPEC.name, "cpus": os.cpu_count(), "machine_ceiling": ceiling, "rounds": rounds,

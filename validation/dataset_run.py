@@ -191,7 +191,10 @@ def dask_executor(address: str):
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     try:
-        yield client.get_executor(pure=False)
+        executor = client.get_executor(pure=False)
+        # Keep every worker thread busy with some queued behind (more if the cluster is large).
+        executor.window = max(64, 2 * sum(client.nthreads().values()))
+        yield executor
     finally:
         client.close()
 
@@ -272,7 +275,7 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
                 jobs = [SampleJob(str(out), p, threads_per_worker, backend, info["code_sha256"],
                                   info["versions"]) for p in todo]
                 _run(executor, jobs, total=len(plans), done=len(plans) - len(todo),
-                     window=64 if scheduler else 2 * n_workers, progress=progress, name=spec.name)
+                     window=executor.window if scheduler else 2 * n_workers, progress=progress, name=spec.name)
             write_manifest(out, [_row(out, p) for p in plans], spec.varied_keys)
     return GenerateSummary(out, len(plans), len(todo), len(plans) - len(todo), time.perf_counter() - t0,
                            backend, n_workers)

@@ -66,8 +66,6 @@ def _relative_mse(img, ref, ref_var):
 
 def efficiency(*, width=160, height=90, repeats=4, ref_spp=(4096, 8192), spp_bl=128, log=print,
                cache_dir=None):
-    from sim.render.render import render
-
     r = _resolved(width, height)
     out = {"width": width, "height": height, "scene": str(SCENE.name)}
     refs = {}

@@ -37,7 +37,8 @@ for command in COMMANDS:
 
 def main(argv=None) -> int:
     try:
-        cli.main(args=argv, prog_name="colorshift", standalone_mode=False)
+        # Without standalone mode click returns a command's ctx.exit(n) / Exit(n) code.
+        rv = cli.main(args=argv, prog_name="colorshift", standalone_mode=False)
     except InputError as exc:
         click.echo(f"colorshift: error: {exc}", err=True)
         return 2
@@ -52,7 +53,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         click.echo("colorshift: interrupted", err=True)
         return 130
-    return 0
+    return rv if isinstance(rv, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -94,9 +94,23 @@ def _water(spec_water: dict) -> WaterBody:
                       source=w["source"], phase=w["phase"], scattering=w["scattering"], **phase_kw, **custom)
 
 
+def _relative_to(base_dir: str, name):
+    """A CSV named in a scene file is found next to the file when it is not where we run."""
+    from pathlib import Path
+
+    if isinstance(name, str) and name.lower().endswith(".csv"):
+        p = Path(name)
+        if not p.is_absolute() and not p.exists() and base_dir:
+            return str(Path(base_dir) / p)
+    return name
+
+
 def resolve(spec: dict) -> ResolvedScene:
     """Build water, light, camera, ISP and meshes for a spec from :func:`sim.scene.spec.load_scene`."""
-    cam = spec["camera"]
+    base_dir = spec["scene"].get("base_dir") or ""
+    cam = dict(spec["camera"])
+    cam["sensitivity"] = _relative_to(base_dir, cam["sensitivity"])
+    cam["filters"] = [_relative_to(base_dir, f) for f in cam["filters"]]
     water = _water(spec["water"])
     sun, sky = spec["sun"], spec["sky"]
     illum = illumination(sun_zenith_deg=sun["zenith_deg"], sun_azimuth_deg=sun["azimuth_deg"],
@@ -122,9 +136,9 @@ def resolve(spec: dict) -> ResolvedScene:
     names: list[str] = []
     spectra: list[np.ndarray] = []
     meshes: list[SceneMesh] = []
-    base_dir = spec["scene"].get("base_dir") or "."
     for i, obj in enumerate(spec["objects"]):
-        for part in geometry.build(obj, cam, base_dir=base_dir):
+        for part in geometry.build({**obj, "material": _relative_to(base_dir, obj["material"])}, cam,
+                                   base_dir=base_dir or "."):
             key = str(part.material)
             if key not in names:
                 names.append(key)

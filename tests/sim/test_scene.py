@@ -137,3 +137,14 @@ def test_unreadable_mesh_and_files(tmp_path):
         load_scene(tmp_path / "bad.toml")
     with pytest.raises(InputError, match="KEY.PATH=VALUE"):
         parse_override("camera.depth_m")
+
+
+def test_csv_paths_resolve_next_to_the_scene_file(tmp_path, monkeypatch):
+    (tmp_path / "refl.csv").write_text("wavelength_nm,reflectance\n360,0.2\n830,0.4\n")
+    (tmp_path / "filt.csv").write_text("wavelength_nm,transmittance\n360,0.5\n830,0.9\n")
+    (tmp_path / "s.toml").write_text('[camera]\ndepth_m = 5.0\nrange_m = 2.0\nfilters = ["filt.csv"]\n'
+                                     '[[objects]]\nkind = "plane"\nsize_m = [2.0, 2.0]\nmaterial = "refl.csv"\n')
+    monkeypatch.chdir(ROOT)  # not the scene's folder
+    r = resolve(load_scene(tmp_path / "s.toml"))
+    assert r.responses.image_names == ("none", "filt")
+    assert np.isclose(r.reflectance[0][0], 0.2)

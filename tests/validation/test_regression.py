@@ -63,3 +63,18 @@ def test_update_reference_round_trip(run_cli, tmp_path):
     code, _, err = run_cli("validate", ROOT / "scenes" / "sweeps" / "smoke-fast.toml", "--out", tmp_path / "o3",
                            "--quiet", "--update-reference")
     assert code == 2 and "no `reference` key" in err
+
+
+def test_check_reference_failure_exits_1(run_cli, tmp_path):
+    spec_text = (ROOT / "scenes" / "sweeps" / "regression-fast.toml").read_text()
+    spec_text = spec_text.replace('reference = "reference/regression-fast.json"', 'reference = "ref.json"')
+    spec_text = spec_text.replace('water = ["I", "III"]', 'water = ["I"]').replace("depth_m = [3.0, 8.3]", "depth_m = [3.0]")
+    (tmp_path / "s.toml").write_text(spec_text)
+    assert run_cli("validate", tmp_path / "s.toml", "--out", tmp_path / "o", "--quiet", "--update-reference")[0] == 0
+    import json
+    doc = json.loads((tmp_path / "ref.json").read_text())
+    first = next(iter(doc["entries"].values()))
+    first["metrics"]["spearman"] = (first["metrics"]["spearman"] or 0.0) + 0.5
+    (tmp_path / "ref.json").write_text(json.dumps(doc))
+    code, out, err = run_cli("validate", tmp_path / "s.toml", "--out", tmp_path / "o", "--quiet", "--check-reference")
+    assert code == 1 and "reference:" in err and "spearman" in err

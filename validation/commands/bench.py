@@ -30,6 +30,8 @@ def bench(only, out_dir, quick):
         click.echo(f"== {name}")
         if name == "estimators":
             args = ["--json", f"{out_dir}/bench_estimators.json"] + (["--repeats", "5"] if quick else [])
+        elif name == "dataset":
+            args = ["--out", str(out_dir)] + (["--samples", "4"] if quick else ["--rounds", "2"])
         else:
             args = ["--out", str(out_dir)] + (["--quick"] if quick else [])
         module.main(args)

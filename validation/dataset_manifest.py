@@ -56,8 +56,11 @@ GROUND_TRUTH_MAPS = {
     "normal.X": {"kind": "surface normal facing the camera, world x (right)", "unit": "unit vector component"},
     "normal.Y": {"kind": "surface normal facing the camera, world y (forward)", "unit": "unit vector component"},
     "normal.Z": {"kind": "surface normal facing the camera, world z (up)", "unit": "unit vector component"},
-    "object_id": {"kind": "1-based index into the scene's [[objects]], 0 = nothing", "unit": "index"},
-    "valid": {"kind": "fraction of the pixel's samples that hit an object", "unit": "fraction 0-1"},
+    "object_id": {"kind": "object id (legend: meta.json objects; default the 1-based [[objects]] position), "
+                           "0 = nothing", "unit": "index"},
+    "material": {"kind": "0-based index into meta.json materials, -1 = nothing", "unit": "index"},
+    "valid": {"kind": "1 where every sample of the pixel hit one and the same object, else 0 (then every "
+                      "other map is 0)", "unit": "0 or 1"},
 }
 
 #: Standard files of every sample, by manifest column: (image role in meta.json, which file).

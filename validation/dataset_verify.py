@@ -10,7 +10,7 @@ Checks, each failure one :class:`Problem` naming the file:
   PNG/JPEG files decode, linear images and processed images are height x width x 3 (of the
   manifest), processed pixels have the dtype of the ISP's bit depth, ``ground_truth.exr`` has
   exactly the maps of :data:`~validation.dataset_manifest.GROUND_TRUTH_MAPS`;
-* ground-truth ranges: every map finite; ``valid`` in [0, 1] and every map 0 where it is 0;
+* ground-truth ranges: every map finite; ``valid`` 0 or 1, every map 0 (``material`` -1) where it is 0;
   ``range``, ``z``, ``depth``, ``sun_path`` >= 0; ``z`` <= ``range``; ``path`` = ``sun_path +
   range``; normals no longer than 1; ``object_id`` between 0 and the number of objects; linear
   images finite and >= 0.
@@ -177,7 +177,7 @@ def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: lis
             continue
         try:
             if name == "ground_truth.exr":
-                _check_ground_truth(imageio.read_exr(p), where, h, w, len((meta or {}).get("objects", {})) or None,
+                _check_ground_truth(imageio.read_exr(p), where, h, w, _legend(meta),
                                     problems)
             elif name.endswith(".exr"):
                 lin = imageio.read_exr_rgb(p)
@@ -200,7 +200,17 @@ def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: lis
             problems.append(Problem(where, f"unreadable: {exc}"))
 
 
-def _check_ground_truth(gt: dict, where: str, h: int, w: int, n_objects, problems: list) -> None:
+def _legend(meta) -> tuple[set | None, int | None]:
+    """Object ids and the number of materials that meta.json declares (None if it does not)."""
+    if not meta:
+        return None, None
+    ids = {int(k) for k in meta.get("objects", {})} or None
+    n_mat = len(meta["materials"]) if "materials" in meta else None
+    return ids, n_mat
+
+
+def _check_ground_truth(gt: dict, where: str, h: int, w: int, legend, problems: list) -> None:
+    object_ids, n_materials = legend
     if set(gt) != set(GROUND_TRUTH_MAPS):
         missing = sorted(set(GROUND_TRUTH_MAPS) - set(gt))
         extra = sorted(set(gt) - set(GROUND_TRUTH_MAPS))
@@ -217,17 +227,24 @@ def _check_ground_truth(gt: dict, where: str, h: int, w: int, n_objects, problem
         return
     valid = m["valid"]
     tol = lambda x: REL_TOL * np.abs(x) + ABS_TOL_M  # noqa: E731  float32 rounding of averages
-    checks.append(("valid outside [0, 1]", (valid < 0) | (valid > 1)))
-    checks.append(("a map is not 0 where valid = 0",
-                   (valid == 0)[..., None] & (np.stack([a for a in m.values()], -1) != 0)))
+    checks.append(("valid is not 0 or 1", (valid != 0) & (valid != 1)))
+    others = [a for k, a in m.items() if k != "material"]
+    checks.append(("a map is not 0 where valid = 0", (valid == 0)[..., None] & (np.stack(others, -1) != 0)))
+    checks.append(("material is not -1 where valid = 0", (valid == 0) & (m["material"] != -1)))
+    top = n_materials if n_materials is not None else np.inf
+    checks.append(("material outside 0 to the number of materials - 1",
+                   (valid == 1) & ((m["material"] < 0) | (m["material"] > top - 1))))
     for k in ("range", "z", "depth", "sun_path"):
         checks.append((f"{k} < 0", m[k] < 0))
     checks.append(("z > range", m["z"] > m["range"] + tol(m["range"])))
     checks.append(("path != sun_path + range", np.abs(m["path"] - m["sun_path"] - m["range"]) > tol(m["path"])))
     norm = np.sqrt(m["normal.X"] ** 2 + m["normal.Y"] ** 2 + m["normal.Z"] ** 2)
     checks.append(("normal longer than 1", norm > 1 + 1e-4))
-    hi = n_objects if n_objects is not None else np.inf
-    checks.append(("object_id outside 0 to the number of objects", (m["object_id"] < 0) | (m["object_id"] > hi)))
+    if object_ids is None:
+        unknown = (valid == 1) & (m["object_id"] < 1)
+    else:
+        unknown = (valid == 1) & ~np.isin(m["object_id"], sorted(object_ids))
+    checks.append(("object_id not in the legend of meta.json", unknown))
     for what, mask in checks:
         n = int(np.count_nonzero(mask))
         if n:

@@ -169,9 +169,10 @@ def _truth(h=4, w=5):
     n /= np.linalg.norm(n, axis=0)
     gt = {"range": rng_m, "z": rng_m * 0.9, "depth": sun * 0.8, "sun_path": sun, "path": sun + rng_m,
           "normal.X": n[0], "normal.Y": n[1], "normal.Z": n[2], "object_id": np.ones((h, w)),
-          "valid": np.ones((h, w))}
+          "material": np.zeros((h, w)), "valid": np.ones((h, w))}
     for k in gt:
         gt[k][0, 0] = 0.0               # a pixel that saw nothing
+    gt["material"][0, 0] = -1.0
     return {k: v.astype(np.float32) for k, v in gt.items()}
 
 
@@ -180,19 +181,22 @@ def _truth(h=4, w=5):
     (lambda g: g["z"].__setitem__((1, 1), g["range"][1, 1] * 1.1), "z > range"),
     (lambda g: g["path"].__setitem__((1, 1), g["path"][1, 1] + 0.01), "path != sun_path + range"),
     (lambda g: g["normal.X"].__setitem__((1, 1), 1.5), "normal longer than 1"),
-    (lambda g: g["object_id"].__setitem__((1, 1), 3.0), "object_id outside"),
-    (lambda g: g["valid"].__setitem__((1, 1), 1.2), "valid outside"),
+    (lambda g: g["object_id"].__setitem__((1, 1), 3.0), "object_id not in the legend"),
+    (lambda g: g["material"].__setitem__((1, 1), 2.0), "material outside"),
+    (lambda g: g["material"].__setitem__((0, 0), 0.0), "material is not -1"),
+    (lambda g: g["valid"].__setitem__((1, 1), 0.5), "valid is not 0 or 1"),
     (lambda g: g["depth"].__setitem__((0, 0), 2.0), "not 0 where valid = 0"),
     (lambda g: g["z"].__setitem__((1, 1), np.nan), "non-finite"),
     (lambda g: g.pop("sun_path"), "maps missing ['sun_path']"),
 ])
 def test_ground_truth_range_checks_and_their_negative_control(change, match):
     problems = []
-    _check_ground_truth(_truth(), "gt.exr", 4, 5, 2, problems)
+    legend = ({1, 2}, 2)                      # object ids 1 and 2, two materials
+    _check_ground_truth(_truth(), "gt.exr", 4, 5, legend, problems)
     assert problems == []                     # consistent maps pass
     gt = _truth()
     change(gt)
-    _check_ground_truth(gt, "gt.exr", 4, 5, 2, problems)
+    _check_ground_truth(gt, "gt.exr", 4, 5, legend, problems)
     assert problems and any(match in str(p) for p in problems), problems
 
 
@@ -353,3 +357,10 @@ def test_cli_an_unreachable_scheduler_leaves_nothing(run_cli, tmp_path, monkeypa
                            "--scheduler", "tcp://127.0.0.1:9", "--quiet")
     assert code == 2 and "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in err
     assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_manifest_documents_every_ground_truth_map_the_renderer_writes():
+    from sim.render.integrators.common import GROUND_TRUTH
+    from validation.dataset_manifest import GROUND_TRUTH_MAPS
+
+    assert tuple(GROUND_TRUTH_MAPS) == GROUND_TRUTH

@@ -48,7 +48,7 @@ from sim.errors import InputError, check_choice
 
 from . import _kernels
 from . import attenuation as att
-from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration,
+from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration, given_buffer,
                      check_pair, combine_status)
 from .result import EstimateResult
 
@@ -407,24 +407,12 @@ def _output_buffers(out, shape) -> dict:
     """The buffers given in ``out`` (checked); the others new, in one block
     (:func:`estimator._kernels.new_arrays`: fewer page faults than separate arrays)."""
     bufs, missing = {}, []
-    for key in MAP_KEYS:
-        arr = None if out is None else out.get(key)
+    for key, dtype in [(k, np.float64) for k in MAP_KEYS] + [("valid", np.bool_)]:
+        arr = given_buffer(out, key, shape, dtype)
         if arr is None:
-            missing.append((key, np.float64))
-        elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
-              or not arr.flags.c_contiguous or not arr.flags.writeable):
-            raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
-                             f"shape {shape}")
+            missing.append((key, dtype))
         else:
             bufs[key] = arr
-    v = None if out is None else out.get("valid")
-    if v is None:
-        missing.append(("valid", np.bool_))
-    elif not (isinstance(v, np.ndarray) and v.shape == shape and v.dtype == np.bool_
-              and v.flags.c_contiguous and v.flags.writeable):
-        raise InputError(f"out['valid'] must be a writeable C-contiguous bool array of shape {shape}")
-    else:
-        bufs["valid"] = v
     if missing:
         arrays = _kernels.new_arrays([(shape, dt) for _, dt in missing])
         bufs.update((key, a) for (key, _), a in zip(missing, arrays))

@@ -69,6 +69,19 @@ def check_image(image, *, name: str) -> np.ndarray:
     return arr
 
 
+def given_buffer(out, key: str, shape, dtype=np.float64):
+    """``out[key]`` if the caller gave a usable output buffer for it, None if not given; an
+    InputError if it cannot be written into (shape, dtype, layout)."""
+    arr = None if out is None else out.get(key)
+    if arr is None:
+        return None
+    if (not isinstance(arr, np.ndarray) or arr.shape != tuple(shape) or arr.dtype != np.dtype(dtype)
+            or not arr.flags.c_contiguous or not arr.flags.writeable):
+        raise InputError(f"out[{key!r}] must be a writeable C-contiguous {np.dtype(dtype).name} array of "
+                         f"shape {tuple(shape)}")
+    return arr
+
+
 def check_pair(unfiltered, filtered, *, crop: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Both images checked; same dtype; same size, or (``crop=True``) the filtered image cut to
     the unfiltered one's size from the top-left corner, which is what the thesis's MATLAB

@@ -63,7 +63,7 @@ import numpy as np
 from sim.errors import InputError, check_choice
 
 from . import _kernels
-from .inputs import CHANNELS, check_pair
+from .inputs import CHANNELS, check_pair, given_buffer
 
 COEFFICIENTS = ("appendix", "table3", "corrected")
 SIGNS = ("appendix", "equation")
@@ -247,13 +247,9 @@ def _output_buffers(out, shape, *, difference_dtype=None) -> dict:
     ``out`` has none, the difference image's."""
     bufs, missing = {}, []
     for key in MAP_KEYS:
-        arr = None if out is None else out.get(key)
+        arr = given_buffer(out, key, shape)
         if arr is None:
             missing.append(key)
-        elif (not isinstance(arr, np.ndarray) or arr.shape != shape or arr.dtype != np.float64
-              or not arr.flags.c_contiguous or not arr.flags.writeable):
-            raise InputError(f"out[{key!r}] must be a writeable C-contiguous float64 array of "
-                             f"shape {shape}")
         else:
             bufs[key] = arr
     specs = [(shape, np.float64)] * len(missing)

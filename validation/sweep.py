@@ -434,7 +434,12 @@ def expand(spec: SweepSpec) -> list[Case]:
         except (InputError, TypeError) as exc:
             where = ", ".join(f"{a} = {json.dumps(c)}" for a, c in zip(axes, combo))
             raise InputError(f"case {i} ({where}): {exc}") from None
-        ident = {"case": resolved, "runner": "fast" if spec.fast else "render",
+        # A scene case is known by its file's name and contents, not by where the checkout lies
+        # or how the spec spells the path: the demo, `validate` and a fresh clone draw the same seeds.
+        identity = {k: v for k, v in resolved.items() if k != "scene_path"}
+        if values.get("scene"):
+            identity["scene"] = Path(str(values["scene"])).name
+        ident = {"case": identity, "runner": "fast" if spec.fast else "render",
                  "render": None if spec.fast else [spec.render_spp, spec.render_integrator],
                  "noise_realisations": spec.noise_realisations, "seed": spec.seed,
                  "resolution_block_px": spec.resolution_block_px,
@@ -443,7 +448,7 @@ def expand(spec: SweepSpec) -> list[Case]:
                  "align": spec.align, "min_valid_pixels": spec.min_valid_pixels}
         digest = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).digest()
         case_seed = int.from_bytes(hashlib.sha256(
-            json.dumps([spec.seed, resolved], sort_keys=True, default=str).encode()).digest()[:8], "little")
+            json.dumps([spec.seed, identity], sort_keys=True, default=str).encode()).digest()[:8], "little")
         cases.append(Case(index=i, case_id=digest.hex()[:16], seed=case_seed >> 1, values=values,
                           resolved=resolved))
     ids = [c.case_id for c in cases]

@@ -39,3 +39,26 @@ def test_scene_cases_refuse_fast_geometry_keys(tmp_path):
     (tmp_path / "f.toml").write_text(f'fast = true\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n')
     with pytest.raises(InputError, match="set fast = false"):
         load_spec(tmp_path / "f.toml")
+
+
+def test_scene_case_seeds_do_not_depend_on_where_the_files_lie(tmp_path):
+    # The demo rewrites the thesis sweep's relative scene paths to absolute ones, and a fresh
+    # clone lies elsewhere: neither may change a case's identity or its noise seed.
+    import shutil
+
+    from validation.sweep import expand, load_spec
+
+    def cases(spec_dir: Path, scene_ref: str):
+        spec_dir.mkdir(parents=True, exist_ok=True)
+        (spec_dir / "s.toml").write_text(f'fast = false\n[grid]\nscene = ["{scene_ref}"]\n')
+        return [(c.case_id, c.seed) for c in expand(load_spec(spec_dir / "s.toml"))]
+
+    copy = tmp_path / "elsewhere" / "scenes"
+    copy.mkdir(parents=True)
+    shutil.copy(ROOT / "scenes" / "smoke.toml", copy / "smoke.toml")
+    here = cases(tmp_path / "a" / "sweeps", str(ROOT / "scenes" / "smoke.toml"))
+    there = cases(copy.parent / "sweeps", "../scenes/smoke.toml")
+    assert here == there
+    # Negative control: the file's contents are part of the identity.
+    (copy / "smoke.toml").write_text((copy / "smoke.toml").read_text() + "\n# edited\n")
+    assert cases(copy.parent / "sweeps", "../scenes/smoke.toml") != here

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import platform
 import statistics
 import time
 from pathlib import Path
@@ -134,34 +135,40 @@ def full_hd_pair(*, spp=16, repeats=3, log=print):
     return {"spp": spp, "times_s": times, "median_s": float(statistics.median(times)), "goal_s": 30.0}
 
 
-def host_speed() -> dict:
+def python_reference_ms() -> float:
     """A fixed CPU workload timed beside the renders, so that figures from two runs (or two hosts
     of the same machine kind, whose speed varies) can be told apart from a change in the code:
     best of 5 of ``sum(range(10**6))`` (one core, pure Python), in ms."""
-    import platform
     import timeit
 
-    best_ms = min(timeit.repeat("sum(range(10**6))", number=1, repeat=5)) * 1e3
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() \
-        else platform.processor()
-    return {"python_sum_range_1e6_ms": round(best_ms, 2), "cpu": cpu}
+    return round(min(timeit.repeat("sum(range(10**6))", number=1, repeat=5)) * 1e3, 2)
+
+
+def _cpu_model() -> str:
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        lines = []
+    return next((ln.split(":", 1)[1].strip() for ln in lines if ln.startswith("model name")), platform.processor())
 
 
 def main(argv=None):
+    from sim.render.output import host_facts
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller references and fewer repeats (a smoke run)")
     ap.add_argument("--out", default="out/bench", help="folder for bench_render.json")
     args = ap.parse_args(argv)
-    host = {"before": host_speed()}
+    python_ms_before = python_reference_ms()
     if args.quick:
         eff = efficiency(width=64, height=36, repeats=2, ref_spp=(512, 1024), spp_bl=32, cache_dir=args.out)
         hd = full_hd_pair(spp=4, repeats=1)
     else:
         eff = efficiency(cache_dir=args.out)
         hd = full_hd_pair()
+    host = {**host_facts(), "cpu": _cpu_model(),
+            "python_sum_range_1e6_ms": {"before": python_ms_before, "after": python_reference_ms()}}
     result = {"efficiency": eff, "full_hd_pair": hd, "host": host}
-    host["after"] = host_speed()
     print()
     print(f"equal-time MSE (relative), {eff['width']}x{eff['height']}, thesis 8.3 m / 2.0 m, Jerlov I:")
     print(f"  beer-lambert {eff['spp_beer_lambert']:>5} spp  {eff['time_s_beer_lambert']:6.2f} s  "
@@ -173,8 +180,9 @@ def main(argv=None):
     print(f"  converged beer-lambert vs volpathmis (relative, per image R,G,B): "
           f"{eff['converged_beer_lambert_minus_volpathmis_relative']}")
     print(f"1920x1080 pair with ground truth, beer-lambert {hd['spp']} spp: median {hd['median_s']:.1f} s (goal <= 30 s)")
-    print(f"host: {host['before']['cpu']}; sum(range(10**6)) {host['before']['python_sum_range_1e6_ms']:.1f} ms "
-          f"before, {host['after']['python_sum_range_1e6_ms']:.1f} ms after (compare runs only on like hosts)")
+    ref = host["python_sum_range_1e6_ms"]
+    print(f"host: {host['cpu']}; sum(range(10**6)) {ref['before']:.1f} ms before, {ref['after']:.1f} ms after "
+          f"(compare runs only on like hosts)")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_render.json").write_text(json.dumps(result, indent=2))

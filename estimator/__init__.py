@@ -2,28 +2,28 @@
 
 Pure functions on arrays; inputs are never modified. This package never imports Mitsuba or
 Dr.Jit; it imports matplotlib itself only to draw figures and OpenEXR / Pillow only in
-:mod:`estimator.io`.
+:mod:`colorshift.estimator.io`.
 
 The uniform entry point::
 
-    result = estimator.estimate("beer-lambert", unfiltered, filtered, meta=meta)
+    result = colorshift.estimator.estimate("beer-lambert", unfiltered, filtered, meta=meta)
     result.maps["path_m"], result.valid, result.masked, result.sense, result.quantity
 
 Methods (:data:`METHODS`):
 
 ``thesis``        the published method exactly as its MATLAB appendix computes it
-                  (:mod:`estimator.thesis`); relative maps "red", "green", "blue", "rgb".
+                  (:mod:`colorshift.estimator.thesis`); relative maps "red", "green", "blue", "rgb".
 ``beer-lambert``  the same idea with linear signal, exposure, per-channel effective attenuation
-                  from the spectral model and masks (:mod:`estimator.beer_lambert`); "path_m".
+                  from the spectral model and masks (:mod:`colorshift.estimator.beer_lambert`); "path_m".
 ``absolute``      absolute range from the camera depth and the optics, or from one known range
-                  (:mod:`estimator.absolute`); "range_m", "range_sigma_m".
+                  (:mod:`colorshift.estimator.absolute`); "range_m", "range_sigma_m".
 """
 
 from __future__ import annotations
 
-from sim.errors import InputError
+from colorshift.errors import InputError
 
-from .result import EstimateResult
+from colorshift.estimator.result import EstimateResult
 
 METHODS = ("thesis", "beer-lambert", "absolute")
 
@@ -33,13 +33,13 @@ __all__ = ["METHODS", "EstimateResult", "InputError", "estimate", "get_method"]
 def get_method(name: str):
     """The function behind a method name; unknown names are refused with the valid list."""
     if name == "thesis":
-        from .thesis import run
+        from colorshift.estimator.thesis import run
         return run
     if name == "beer-lambert":
-        from .beer_lambert import estimate as f
+        from colorshift.estimator.beer_lambert import estimate as f
         return f
     if name == "absolute":
-        from .absolute import estimate as f
+        from colorshift.estimator.absolute import estimate as f
         return f
     import difflib
     close = difflib.get_close_matches(str(name), METHODS, n=1)

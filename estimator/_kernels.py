@@ -22,7 +22,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-# NaN payloads (see estimator.thesis and estimator.beer_lambert): the provisional thesis
+# NaN payloads (see colorshift.estimator.thesis and colorshift.estimator.beer_lambert): the provisional thesis
 # tables mark +inf and -inf with these; the beer-lambert path tables mark reason codes 1-4.
 NAN_PLUS_INF = 0x7FF8000000000001
 NAN_MINUS_INF = 0x7FF8000000000002

@@ -7,7 +7,7 @@ Two ways, both returning maps ``range_m`` (metres from the camera along each pix
 view, the water's IOPs, the camera's sensitivities and the filter are known (meta). For the
 pixel whose unit ray is d, a point at range r lies at depth z = z_c - r d_z; the sun's light
 reaching it crossed P_s = z sec(theta_w) + r of water, the sky's at angle theta_q
-P_q = z sec(theta_q) + r (:mod:`estimator.attenuation`). The six measured values (three channels
+P_q = z sec(theta_q) + r (:mod:`colorshift.estimator.attenuation`). The six measured values (three channels
 x two images) give three within-channel log ratios m_k = ln(U_k/F_k), from which the unknown
 reflectance cancels for a surface that is grey within each band; r is the weighted least-squares
 solution of
@@ -30,12 +30,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
-from . import beer_lambert as bl
-from .geometry import camera_from_meta, path_from_range, range_from_path
-from .inputs import CHANNELS, OK, REASONS, check_pair
-from .result import EstimateResult
+from colorshift.estimator import beer_lambert as bl
+from colorshift.estimator.geometry import camera_from_meta, path_from_range, range_from_path
+from colorshift.estimator.inputs import CHANNELS, OK, REASONS, check_pair
+from colorshift.estimator.result import EstimateResult
 
 MODES = ("physics", "anchor")
 DZ_STEP = 0.01          # ray elevation (sine) grid of the range tables
@@ -114,7 +114,7 @@ def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, norm
     wgt = np.zeros((3,) + shape)
     status = np.zeros((3,) + shape, dtype=np.uint8)
     cal_u, cal_f = s.calibration
-    from .inputs import combine_status
+    from colorshift.estimator.inputs import combine_status
     for k in range(3):
         uk, fk = u[..., k], f[..., k]
         status[k] = combine_status(cal_u.status(uk, min_snr=min_snr, channel=k),
@@ -250,7 +250,7 @@ def estimate(unfiltered, filtered, *, meta=None, mode: str = "physics", anchor=N
     """Absolute range maps (see the module docstring). ``mode``: ``"physics"`` (needs meta:
     camera depth, pose and field of view, water, sun, sensitivities, filter, both exposures) or
     ``"anchor"`` (needs ``anchor=(row, col, range_m)``). Other options as
-    :func:`estimator.beer_lambert.estimate`."""
+    :func:`colorshift.estimator.beer_lambert.estimate`."""
     check_choice(mode, MODES, name="absolute mode")
     u, f = check_pair(unfiltered, filtered, crop=crop)
     if mode == "anchor":

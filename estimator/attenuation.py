@@ -6,11 +6,11 @@ through Snell's window, the unfiltered (i = 0) and filtered (i = 1) values are::
 
     V_ik = sum_l W_ik(l) rho/pi [ cos_s E_w(l) e^{-c(l) P_s} + sum_q A_q L_q(l) e^{-c(l) P_q} ]
 
-where W_ik are the image weights (sensitivity x filter x dl, :mod:`sim.camera.response`),
+where W_ik are the image weights (sensitivity x filter x dl, :mod:`colorshift.sim.camera.response`),
 c = a + b the beam attenuation (or a alone, ``attenuation="absorption"``), E_w the refracted
 beam's irradiance, cos_s the cosine between the surface normal and the sun, L_q the sky radiance
 seen through the window at angle theta_q and A_q its quadrature weight for the surface's tilt
-(as :mod:`sim.analytic`), and P_s, P_q the total paths surface -> point -> camera of the sun's
+(as :mod:`colorshift.sim.analytic`), and P_s, P_q the total paths surface -> point -> camera of the sun's
 and the sky's light. With the point at depth z and range r, P_s = z sec(theta_w) + r and
 P_q = z sec(theta_q) + r.
 
@@ -27,7 +27,7 @@ from g_k when it is constant across the band (grey within a channel); a coloured
 it, which is the model's main approximation.
 
 :func:`spectral_tables` computes the sun and sky integrals once on a 1 cm grid of path (exact
-1 nm quadrature, like :mod:`sim.path_tables`); :func:`path_model` builds g_k(P), its slope and
+1 nm quadrature, like :mod:`colorshift.sim.path_tables`); :func:`path_model` builds g_k(P), its slope and
 the wide-band attenuations for one orientation, and inverts g_k on its monotone branch.
 """
 
@@ -39,10 +39,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.analytic import azimuthal_cosine_integral
-from sim.errors import InputError, check_choice
+from colorshift.sim.analytic import azimuthal_cosine_integral
+from colorshift.errors import InputError, check_choice
 
-from .inputs import CHANNELS
+from colorshift.estimator.inputs import CHANNELS
 
 PATH_MIN_M = -5.0          # negative paths: the model continued, for offsets of relative input
 PATH_MAX_M = 100.0
@@ -65,7 +65,7 @@ class SpectralTables:
     to_sun: np.ndarray              # unit vector towards the refracted sun (z up)
     sun_water_angle_rad: float
     sky_theta_rad: np.ndarray       # window quadrature nodes, from the zenith
-    sky_weights: np.ndarray         # their weights (w sin(theta) T n^2 of sim.analytic)
+    sky_weights: np.ndarray         # their weights (w sin(theta) T n^2 of colorshift.sim.analytic)
     has_sun: bool
     has_sky: bool
     description: dict
@@ -111,13 +111,13 @@ _TABLE_CACHE: dict = {}
 def spectral_tables(*, camera, lens_filter, water, illumination, reflectance=None,
                     attenuation: str = "beam", path_max_m: float = PATH_MAX_M,
                     step_m: float = PATH_STEP_M) -> SpectralTables:
-    """Tables for one camera (:class:`sim.camera.sensitivities.Camera`), lens filter
-    (:class:`sim.camera.filters.Filter`), water (:class:`sim.water.body.WaterBody`) and
-    daylight (:class:`sim.light.illumination.Illumination`). ``reflectance``: optional spectrum
-    on :data:`sim.spectral.GRID_NM` (default grey). Cached on their contents."""
-    from sim.analytic import sky_quadrature
-    from sim.camera.response import image_responses
-    from sim.spectral import GRID_NM
+    """Tables for one camera (:class:`colorshift.sim.camera.sensitivities.Camera`), lens filter
+    (:class:`colorshift.sim.camera.filters.Filter`), water (:class:`colorshift.sim.water.body.WaterBody`) and
+    daylight (:class:`colorshift.sim.light.illumination.Illumination`). ``reflectance``: optional spectrum
+    on :data:`colorshift.sim.spectral.GRID_NM` (default grey). Cached on their contents."""
+    from colorshift.sim.analytic import sky_quadrature
+    from colorshift.sim.camera.response import image_responses
+    from colorshift.sim.spectral import GRID_NM
 
     check_choice(attenuation, ATTENUATIONS, name="attenuation")
     if lens_filter.name == "none":

@@ -5,10 +5,10 @@ value depends on how much water the light crossed. What changes:
 
 1. Pixel values are linearised (sRGB decoded, or linear/RAW input taken as is) and the
    exposure scale and white-balance gains of each image are divided out when the metadata
-   gives them (:class:`estimator.inputs.Calibration`). Without them the log ratio has an unknown
+   gives them (:class:`colorshift.estimator.inputs.Calibration`). Without them the log ratio has an unknown
    offset and the result is relative.
 2. The ratio's dependence on path comes from the spectral model of this camera, this filter,
-   this water and this daylight (:mod:`estimator.attenuation`): per channel,
+   this water and this daylight (:mod:`colorshift.estimator.attenuation`): per channel,
    g_k(P) = ln(U_k/F_k) for a grey surface, whose slope is the difference of two wide-band
    effective attenuations (Akkaynak & Treibitz, CVPR 2018, DOI 10.1109/CVPR.2018.00703). A
    single wavelength's coefficient (the thesis's phi) would predict no dependence at all.
@@ -32,7 +32,7 @@ as the object's (``depth_hint_m``). Each is a source of error the validation har
 
 Speed: for 8-bit pairs every per-channel quantity is a function of the two codes only, so it is
 tabulated once per calibration over the 65536 code pairs and looked up per pixel, in one
-compiled pass (:mod:`estimator._kernels`, numba) that writes every map once; without numba, or
+compiled pass (:mod:`colorshift.estimator._kernels`, numba) that writes every map once; without numba, or
 with ``COLORSHIFT_JIT=0``, numpy does the same look-ups in row blocks (the same bits, about 4
 times slower). For video, pass ``out=`` buffers and reuse them (docs/estimators.md, Speed).
 """
@@ -44,13 +44,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
-from . import _kernels
-from . import attenuation as att
-from .inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration, given_buffer,
+from colorshift.estimator import _kernels
+from colorshift.estimator import attenuation as att
+from colorshift.estimator.inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration, given_buffer,
                      check_pair, combine_status)
-from .result import EstimateResult
+from colorshift.estimator.result import EstimateResult
 
 MAP_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
 NORMALS = ("auto", "camera-axis", "up")
@@ -73,7 +73,7 @@ class Setup:
 
 
 def _resolve_normal(normal, meta, *, method: str):
-    from .geometry import camera_from_meta
+    from colorshift.estimator.geometry import camera_from_meta
 
     if isinstance(normal, str):
         check_choice(normal, NORMALS, name="surface normal")
@@ -83,7 +83,7 @@ def _resolve_normal(normal, meta, *, method: str):
         if normal == "auto" and not (cam_meta and cam_meta.get("pitch_deg") is not None):
             return np.array([0.0, -1.0, 0.0]), ("no camera pose in meta: surfaces assumed "
                                                 "vertical, facing a camera that looks along +y")
-        from .geometry import Camera
+        from colorshift.estimator.geometry import Camera
         pitch = float(cam_meta.get("pitch_deg", 0.0)) if cam_meta else 0.0
         azim = float(cam_meta.get("azimuth_deg", 0.0) or 0.0) if cam_meta else 0.0
         if normal == "camera-axis" and cam_meta is None:
@@ -130,10 +130,10 @@ def _setup(dtype, *, meta=None, method: str = "beer-lambert", camera=None,
            lens_filter=None, water=None, illumination=None, kind=None, encoding=None,
            bit_depth=None, exposure_scales=None, white_balance_gains=None, normal="auto",
            depth_hint_m=None, attenuation: str = "beam", reflectance=None) -> Setup:
-    from sim.camera.filters import Filter, lens_filter as make_filter
-    from sim.camera.sensitivities import Camera as Sensor, camera as make_camera
+    from colorshift.sim.camera.filters import Filter, lens_filter as make_filter
+    from colorshift.sim.camera.sensitivities import Camera as Sensor, camera as make_camera
 
-    from . import meta as M
+    from colorshift.estimator import meta as M
 
     notes = []
     cam = (camera if isinstance(camera, Sensor) else make_camera(camera) if camera is not None
@@ -143,7 +143,7 @@ def _setup(dtype, *, meta=None, method: str = "beer-lambert", camera=None,
     if water is None:
         water = M.water_from_meta(meta, method=method)
     elif isinstance(water, str):
-        from sim.water import water_body
+        from colorshift.sim.water import water_body
         water = water_body(water)
     if illumination is None:
         illumination = M.illumination_from_meta(meta, method=method)
@@ -405,7 +405,7 @@ def _weights_uint8(setup_: Setup, t8: _Tables8, *, min_snr: float, fused: tuple,
 
 def _output_buffers(out, shape) -> dict:
     """The buffers given in ``out`` (checked); the others new, in one block
-    (:func:`estimator._kernels.new_arrays`: fewer page faults than separate arrays)."""
+    (:func:`colorshift.estimator._kernels.new_arrays`: fewer page faults than separate arrays)."""
     bufs, missing = {}, []
     for key, dtype in [(k, np.float64) for k in MAP_KEYS] + [("valid", np.bool_)]:
         arr = given_buffer(out, key, shape, dtype)
@@ -435,7 +435,7 @@ def _fuse(zsum, path, sigma, valid):
 
 
 def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
-    from .thesis import _Blocks
+    from colorshift.estimator.thesis import _Blocks
 
     t8 = _tables_uint8(setup_, min_snr=min_snr)
     zt = _weights_uint8(setup_, t8, min_snr=min_snr, fused=fused, pilot_m=pilot_m)
@@ -472,7 +472,7 @@ def _run_uint8(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
 
 def _packed_uint8(setup_, t8: _Tables8, zt: tuple, *, min_snr: float, fused: tuple,
                   pilot_m: float):
-    """The 8-bit tables packed for the compiled pass (:func:`estimator._kernels.bl_table`),
+    """The 8-bit tables packed for the compiled pass (:func:`colorshift.estimator._kernels.bl_table`),
     as float64, uint64 and float32 views of the same words."""
     key = ("packed", id(setup_.model), setup_.calibration, float(min_snr), fused, pilot_m)
     hit = _cache_get(key, setup_.model)
@@ -488,7 +488,7 @@ def _packed_uint8(setup_, t8: _Tables8, zt: tuple, *, min_snr: float, fused: tup
 
 
 def _run_uint8_jit(kern, u, f, setup_, *, min_snr, fused, bufs, pilot_m):
-    """:func:`_run_uint8` in one compiled pass (:mod:`estimator._kernels`): the same table
+    """:func:`_run_uint8` in one compiled pass (:mod:`colorshift.estimator._kernels`): the same table
     values, the same single-precision sums of the weights in the same order and the same
     float64 steps of :func:`_fuse`. Returns the reason counts and the number of valid pixels."""
     t8 = _tables_uint8(setup_, min_snr=min_snr)
@@ -524,7 +524,7 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
              **model_options) -> EstimateResult:
     """Path-length maps from one pair (see the module docstring).
 
-    Returns an :class:`~estimator.result.EstimateResult` with maps ``path_m`` (the combined
+    Returns an :class:`~colorshift.estimator.result.EstimateResult` with maps ``path_m`` (the combined
     estimate, primary), ``path_sigma_m`` (its standard error from the noise model) and
     ``path_red_m``, ``path_green_m``, ``path_blue_m`` (each channel alone). ``quantity`` is
     ``"path"`` when both exposures are known, else ``"relative"`` (then ``path_m`` is the most

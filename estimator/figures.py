@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
 VIEWS = {"straight": (180.0, 90.0), "rotated": (150.0, 70.0)}   # MATLAB view(az, el)
 
@@ -95,7 +95,7 @@ def image_png(image, path) -> Path:
 
 def thesis_figures(maps, out_dir, *, unfiltered=None, filtered=None, prefix: str = "",
                    max_grid: int = 160) -> list[Path]:
-    """The appendix's figure set for :class:`estimator.thesis.ThesisMaps` ``maps``:
+    """The appendix's figure set for :class:`colorshift.estimator.thesis.ThesisMaps` ``maps``:
     figures 1-3 (unfiltered, filtered, difference as ``uint8`` images; the first two only when
     given, 8-bit) and 4-8 (Red straight on, Red, Green, Blue and RGB rotated)."""
     d = Path(out_dir)
@@ -115,7 +115,7 @@ def thesis_figures(maps, out_dir, *, unfiltered=None, filtered=None, prefix: str
 
 
 def result_figures(result, out_dir, *, prefix: str = "", max_grid: int = 160) -> list[Path]:
-    """Meshes of an :class:`~estimator.result.EstimateResult`'s maps: the primary one straight on
+    """Meshes of an :class:`~colorshift.estimator.result.EstimateResult`'s maps: the primary one straight on
     and rotated, every other map rotated. Masked pixels are left out."""
     d = Path(out_dir)
     written = []

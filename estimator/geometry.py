@@ -1,6 +1,6 @@
 """Camera rays and the paths light takes to them (z up, the surface at z = 0).
 
-Conventions, shared with :mod:`sim.light.surface`: azimuths are measured clockwise from +y
+Conventions, shared with :mod:`colorshift.sim.light.surface`: azimuths are measured clockwise from +y
 towards +x; a camera at azimuth a and pitch p (optical-axis elevation, positive up) looks along
 ``(sin a cos p, cos a cos p, sin p)``. A pinhole camera with a field of view ``fov_deg`` across
 the image's x axis (``fov_axis="x"``, Mitsuba's default) or y axis; pixel (row, col) looks
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InputError, check_range
+from colorshift.errors import InputError, check_range
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +72,7 @@ class Camera:
 
 def camera_from_meta(meta, *, method: str, shape=None) -> Camera:
     """The camera of meta['camera']; width and height default to the image ``shape``."""
-    from .meta import optional, require
+    from colorshift.estimator.meta import optional, require
 
     cam = require(meta, "camera", method=method)
     width = cam.get("width") or (shape[1] if shape is not None else None)

@@ -4,7 +4,7 @@ Every estimator takes two H x W x 3 arrays (RGB), ``uint8``, ``uint16`` or float
 :func:`check_pair` refuses everything else with one line naming what is wrong and what is
 allowed. Nothing here modifies its inputs.
 
-:class:`Calibration` undoes the camera pipeline of :mod:`sim.camera.isp` for one image:
+:class:`Calibration` undoes the camera pipeline of :mod:`colorshift.sim.camera.isp` for one image:
 
 * ``kind="processed"``: integer codes (or floats in [0, 1]) out of the ISP. Code ``v`` of
   ``bit_depth`` bits is ``v / (2**bit_depth - 1)``, decoded with the IEC 61966-2-1 sRGB curve
@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sim.errors import InputError
+from colorshift.errors import InputError
 
 CHANNELS = ("red", "green", "blue")
 
@@ -105,7 +105,7 @@ def check_pair(unfiltered, filtered, *, crop: bool = False) -> tuple[np.ndarray,
 
 
 def srgb_decode(v):
-    """IEC 61966-2-1 decoding of values in [0, 1] (the same curve as :mod:`sim.camera.isp`)."""
+    """IEC 61966-2-1 decoding of values in [0, 1] (the same curve as :mod:`colorshift.sim.camera.isp`)."""
     v = np.clip(v, 0.0, 1.0)
     return np.where(v <= 0.04045, v / 12.92, np.power((v + 0.055) / 1.055, 2.4))
 

@@ -13,7 +13,7 @@ The keys, as the renderer and the analytic pipeline write them::
     images:  unfiltered / filtered: exposure_scale, white_balance_gains, bit_depth, encoding
 
 Only what a method needs is read; a missing key is an :class:`InputError` naming it.
-:func:`build_meta` writes the same structure for a pair made with :mod:`sim.analytic`, so the
+:func:`build_meta` writes the same structure for a pair made with :mod:`colorshift.sim.analytic`, so the
 tests exercise the path real renders take.
 """
 
@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.errors import InputError
+from colorshift.errors import InputError
 
-from .inputs import Calibration
+from colorshift.estimator.inputs import Calibration
 
 _WHAT = {
     ("camera", "depth_m"): "camera depth below the surface, m",
@@ -90,13 +90,13 @@ def load(path) -> dict:
 
 
 def camera_from_meta(meta, *, method: str):
-    from sim.camera.sensitivities import camera
+    from colorshift.sim.camera.sensitivities import camera
 
     return camera(str(require(meta, "camera", "sensitivity", method=method)))
 
 
 def filter_from_meta(meta, *, method: str):
-    from sim.camera.filters import lens_filter
+    from colorshift.sim.camera.filters import lens_filter
 
     filters = require(meta, "filters", method=method)
     if isinstance(filters, str):
@@ -107,9 +107,9 @@ def filter_from_meta(meta, *, method: str):
 
 
 def water_from_meta(meta, *, method: str):
-    """The :class:`sim.water.body.WaterBody` that meta['water'] describes."""
-    from sim.water import water_body
-    from sim.water.body import CUSTOM_DEFAULTS
+    """The :class:`colorshift.sim.water.body.WaterBody` that meta['water'] describes."""
+    from colorshift.sim.water import water_body
+    from colorshift.sim.water.body import CUSTOM_DEFAULTS
 
     w = require(meta, "water", method=method)
     if not isinstance(w, dict):
@@ -129,10 +129,10 @@ def water_from_meta(meta, *, method: str):
 
 
 def illumination_from_meta(meta, *, method: str):
-    """Sun and sky from meta['sun'] and meta['sky'] (defaults of :mod:`sim.light` elsewhere)."""
-    from sim.light import daylight
-    from sim.light.illumination import illumination
-    from sim.light.surface import WATER_REFRACTIVE_INDEX
+    """Sun and sky from meta['sun'] and meta['sky'] (defaults of :mod:`colorshift.sim.light` elsewhere)."""
+    from colorshift.sim.light import daylight
+    from colorshift.sim.light.illumination import illumination
+    from colorshift.sim.light.surface import WATER_REFRACTIVE_INDEX
 
     sun = require(meta, "sun", method=method)
     enabled = bool(sun.get("enabled", True))
@@ -204,12 +204,12 @@ def calibrations(meta, *, dtype, kind: str | None = None, encoding: str | None =
 def build_meta(*, camera_name: str, filters, water, illum, camera_depth_m: float,
                fov_deg: float, width: int, height: int, pitch_deg: float = 0.0,
                azimuth_deg: float = 0.0, isp_settings=None, processed=None) -> dict:
-    """The meta dict the renderer writes, for a pair made with :mod:`sim.analytic`.
+    """The meta dict the renderer writes, for a pair made with :mod:`colorshift.sim.analytic`.
 
-    ``water`` is a :class:`~sim.water.body.WaterBody`, ``illum`` an
-    :class:`~sim.light.illumination.Illumination`, ``isp_settings`` an
-    :class:`~sim.camera.isp.ISPSettings` and ``processed`` a dict image name ("unfiltered",
-    "filtered") -> :class:`~sim.camera.isp.ProcessedImage`.
+    ``water`` is a :class:`~colorshift.sim.water.body.WaterBody`, ``illum`` an
+    :class:`~colorshift.sim.light.illumination.Illumination`, ``isp_settings`` an
+    :class:`~colorshift.sim.camera.isp.ISPSettings` and ``processed`` a dict image name ("unfiltered",
+    "filtered") -> :class:`~colorshift.sim.camera.isp.ProcessedImage`.
     """
     p = illum.parameters or {}
     meta = {

@@ -1,4 +1,4 @@
-"""The one result type every estimator returns (:func:`estimator.estimate`)."""
+"""The one result type every estimator returns (:func:`colorshift.estimator.estimate`)."""
 
 from __future__ import annotations
 

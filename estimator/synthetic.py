@@ -1,8 +1,8 @@
 """Image pairs with known ground truth from the analytic model, with their meta dict.
 
-:func:`scene_pair` renders any per-pixel geometry through :func:`sim.analytic.linear_images`
-and, optionally, the ISP (:func:`sim.camera.isp.process_pair`), and writes the meta dict the
-renderer would (:func:`estimator.meta.build_meta`), so that tests and benchmarks go through the
+:func:`scene_pair` renders any per-pixel geometry through :func:`colorshift.sim.analytic.linear_images`
+and, optionally, the ISP (:func:`colorshift.sim.camera.isp.process_pair`), and writes the meta dict the
+renderer would (:func:`colorshift.estimator.meta.build_meta`), so that tests and benchmarks go through the
 same code path as real renders. :func:`plane_pair` is the common case: a Lambertian plane,
 slanted or square to the camera, its range computed by ray-plane intersection.
 """
@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InputError
+from colorshift.errors import InputError
 
-from .geometry import Camera, plane_ranges
+from colorshift.estimator.geometry import Camera, plane_ranges
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,7 +29,7 @@ class AnalyticPair:
 
 
 def _reflectance_table(reflectance) -> np.ndarray:
-    from sim.spectral import GRID_NM
+    from colorshift.sim.spectral import GRID_NM
 
     rho = np.asarray(reflectance, dtype=float)
     if rho.ndim == 0:
@@ -38,7 +38,7 @@ def _reflectance_table(reflectance) -> np.ndarray:
 
 
 def _water(water, scattering: bool):
-    from sim.water import water_body
+    from colorshift.sim.water import water_body
 
     if isinstance(water, str):
         body = water_body(water, temperature_c=27.55, salinity_psu=34.6)
@@ -57,13 +57,13 @@ def scene_pair(camera: Camera, *, range_m, normal, material=None, reflectance=0.
     """An analytic pair of the scene whose pixels see ``range_m`` (H x W, NaN = nothing) with
     unit ``normal`` (3 or H x W x 3) and ``material`` indices into ``reflectance`` (a number,
     one spectrum on the 1 nm grid, or a table of spectra)."""
-    from sim.analytic import PixelGeometry, linear_images
-    from sim.camera.isp import process_pair
-    from sim.camera.response import image_responses
-    from sim.camera.sensitivities import camera as sensor
-    from sim.light.illumination import illumination
+    from colorshift.sim.analytic import PixelGeometry, linear_images
+    from colorshift.sim.camera.isp import process_pair
+    from colorshift.sim.camera.response import image_responses
+    from colorshift.sim.camera.sensitivities import camera as sensor
+    from colorshift.sim.light.illumination import illumination
 
-    from .meta import build_meta
+    from colorshift.estimator.meta import build_meta
 
     r = np.asarray(range_m, dtype=float)
     shape = (int(camera.height), int(camera.width))

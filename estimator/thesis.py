@@ -19,7 +19,7 @@ What the appendix does, line by line, for images U (unfiltered) and F (filtered)
 4. ``RGB = Red + Green + Blue`` (NaN propagates).
 5. Figures: ``mesh(fliplr(map))`` straight on (``view(180,90)``) for red, rotated
    (``view(150,70)``) for red, green, blue and RGB, the RGB one with z limits [min_Red, max_Blue]
-   (:mod:`estimator.figures`).
+   (:mod:`colorshift.estimator.figures`).
 
 Where the appendix and the text disagree (the appendix wins by default):
 
@@ -33,7 +33,7 @@ Where the appendix and the text disagree (the appendix wins by default):
 * phi. The appendix uses 0.00689 for red and green and 0.00331 for blue; Table 3 prints 0.00689
   (620 nm), 0.0331 (510 nm) and 0.00639 (440 nm): ``coefficients="table3"``. Both rest on a
   1/cm value read as 1/m (DESIGN.md section 1); ``"corrected"`` uses the absorption of this
-  sea water at 620/510/440 nm (:func:`sim.thesis.corrected`: 27.55 C, 34.60 PSU, about
+  sea water at 620/510/440 nm (:func:`colorshift.sim.thesis.corrected`: 27.55 C, 34.60 PSU, about
   0.27, 0.035 and 0.007 1/m). Eq. 4.1's 0.14517 "with d in mm" is 1/phi_620 = 145.14 m.
 * The text divides "the R value from the unfiltered image by the R value from the filtered
   image" (U/F); the appendix computes F./U.
@@ -42,7 +42,7 @@ Where the appendix and the text disagree (the appendix wins by default):
 
 Speed: for 8-bit images each channel's map is a look-up in a 65536-entry table of
 ``log(f/u)/(-phi)`` indexed by ``f * 256 + u``; the values are the same doubles the formula
-gives. One compiled pass (:mod:`estimator._kernels`, numba) reads both images once and writes
+gives. One compiled pass (:mod:`colorshift.estimator._kernels`, numba) reads both images once and writes
 the four maps and the difference image once; a pair with a zero code takes a second pass that
 also finds the finite extremes, then the infinities (NaNs whose payload remembers which) are
 replaced where they are. Without numba, or with ``COLORSHIFT_JIT=0``, the same tables are used
@@ -60,10 +60,10 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
-from . import _kernels
-from .inputs import CHANNELS, check_pair, given_buffer
+from colorshift.estimator import _kernels
+from colorshift.estimator.inputs import CHANNELS, check_pair, given_buffer
 
 COEFFICIENTS = ("appendix", "table3", "corrected")
 SIGNS = ("appendix", "equation")
@@ -73,7 +73,7 @@ MAP_KEYS = ("red", "green", "blue", "rgb")
 def phi_per_m(coefficients="appendix") -> dict[str, float]:
     """phi per colour channel, 1/m: ``"appendix"``, ``"table3"``, ``"corrected"`` or a mapping
     ``{"red": .., "green": .., "blue": ..}`` of positive numbers."""
-    from sim import thesis as th
+    from colorshift.sim import thesis as th
 
     if isinstance(coefficients, Mapping):
         missing = [c for c in CHANNELS if c not in coefficients]
@@ -243,7 +243,7 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
 
 def _output_buffers(out, shape, *, difference_dtype=None) -> dict:
     """The maps' buffers: those given in ``out`` (checked), the others new, in one block
-    (:func:`estimator._kernels.new_arrays`) with, when ``difference_dtype`` is given and
+    (:func:`colorshift.estimator._kernels.new_arrays`) with, when ``difference_dtype`` is given and
     ``out`` has none, the difference image's."""
     bufs, missing = {}, []
     for key in MAP_KEYS:
@@ -441,7 +441,7 @@ def _no_zeros_counted():
 
 
 def _maps_uint8_jit(kern, u, f, div, bufs, diff_out):
-    """The 8-bit path in one compiled pass (:mod:`estimator._kernels`): the same table values
+    """The 8-bit path in one compiled pass (:mod:`colorshift.estimator._kernels`): the same table values
     and the same sums as :func:`_maps_uint8`, the difference image written in the same pass.
 
     No zero code anywhere (checked chunk by chunk inside the pass): done, limits found from
@@ -524,10 +524,10 @@ def _valid_buffer(v, shape):
 
 def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str = "appendix",
         crop: bool = False, channel: str = "red", out: dict | None = None):
-    """:func:`estimate` as an :class:`~estimator.result.EstimateResult` (primary: ``channel``,
+    """:func:`estimate` as an :class:`~colorshift.estimator.result.EstimateResult` (primary: ``channel``,
     the red map by default: "the analysis focuses on the R matrices"). ``out`` as for
     :func:`estimate`, and optionally ``out["valid"]``, an H x W bool array for the mask."""
-    from .result import EstimateResult
+    from colorshift.estimator.result import EstimateResult
 
     check_choice(channel, MAP_KEYS, name="thesis primary map")
     v_out = None if out is None else out.get("valid")

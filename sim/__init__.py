@@ -1,14 +1,14 @@
 """colorshift.sim: the physics of underwater photographs, spectrally.
 
-Optics of water (``sim.water``), light (``sim.light``), camera, filters and ISP (``sim.camera``),
-the closed-form forward model (``sim.analytic``) and, in ``sim.render``, the Mitsuba renderer.
+Optics of water (``colorshift.sim.water``), light (``colorshift.sim.light``), camera, filters and ISP (``colorshift.sim.camera``),
+the closed-form forward model (``colorshift.sim.analytic``) and, in ``colorshift.sim.render``, the Mitsuba renderer.
 
 Importing ``sim`` never imports Mitsuba or Dr.Jit; it only makes sure that, when they are
-imported later, Dr.Jit finds an LLVM >= 16 runtime (see :mod:`sim.llvm`).
+imported later, Dr.Jit finds an LLVM >= 16 runtime (see :mod:`colorshift.sim.llvm`).
 """
 
-from . import llvm as _llvm
+from colorshift.sim import llvm as _llvm
 
 _llvm.configure()
 
-__version__ = "0.1.0"
+

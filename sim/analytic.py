@@ -6,10 +6,10 @@ at range r (m) and depth z (m below the surface), with surface normal N::
     L(l)  = rho(l) / pi * [E_sun(l) + E_sky(l)] * exp(-c(l) r)
     E_sun = V * max(0, N . s) * E_w(l) * exp(-c(l) z / cos(theta_w))
     E_sky = integral over Snell's window of T n^2 L_sky(l) exp(-c(l) z / cos(theta)) max(0, N . w) dw
-    value_ik = sum_l W_ik(l) L(l)                       (images i, channels k; sim.camera.response)
+    value_ik = sum_l W_ik(l) L(l)                       (images i, channels k; colorshift.sim.camera.response)
 
 s is the direction towards the refracted sun, V its visibility (1 unless a shadow mask is given),
-E_w the refracted beam's normal irradiance (sim.light.illumination). The sky integral is a
+E_w the refracted beam's normal irradiance (colorshift.sim.light.illumination). The sky integral is a
 32-point Gauss-Legendre rule in theta over the window with the azimuth integral of the clamped
 cosine done in closed form. Sky light blocked by the scene itself is not modelled.
 
@@ -18,7 +18,7 @@ in both exponentials, no in-scattered light, no blur): exact for b = 0, the refe
 renderer's clear-water tests, and a fast approximation for studies.
 
 Two evaluation methods give the same numbers: ``"table"`` (default) looks the spectral integrals
-up as functions of path length (:mod:`sim.path_tables`); ``"direct"`` integrates over the 1 nm
+up as functions of path length (:mod:`colorshift.sim.path_tables`); ``"direct"`` integrates over the 1 nm
 grid per pixel, and is kept to check the first.
 """
 
@@ -28,12 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import path_tables
-from .camera.response import ImageResponses
-from .errors import InputError, check_choice
-from .light.illumination import Illumination
-from .spectral import GRID_NM
-from .water.body import WaterBody
+from colorshift.sim import path_tables
+from colorshift.sim.camera.response import ImageResponses
+from colorshift.errors import InputError, check_choice
+from colorshift.sim.light.illumination import Illumination
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.water.body import WaterBody
 
 SKY_QUADRATURE_NODES = 32
 

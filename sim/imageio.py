@@ -3,7 +3,7 @@
 Read: PNG (8-bit through Pillow; 16-bit RGB with the small decoder below, because Pillow reads
 16-bit RGB PNGs as 8-bit), JPEG (Pillow), OpenEXR (named float32 channels, ``OpenEXR`` package).
 Write: EXR with named float32 channels, 8-bit PNG (Pillow), 16-bit RGB PNG (below), JPEG bytes.
-Every problem is one :class:`sim.errors.InputError` line.
+Every problem is one :class:`colorshift.errors.InputError` line.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from colorshift.errors import InputError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 EXR_MAGIC = b"\x76\x2f\x31\x01"

@@ -6,7 +6,7 @@ every image channel's value depends on the spectrum only through
     F_ikm(P) = sum_l W_ik(l) rho_m(l) E(l) exp(-c(l) P)
 
 where P is the total path through water (surface -> object -> camera) and W_ik the image
-weights (:mod:`sim.camera.response`). F is computed once on a fine grid of P by exact 1 nm
+weights (:mod:`colorshift.sim.camera.response`). F is computed once on a fine grid of P by exact 1 nm
 quadrature and then only looked up, per pixel in the analytic model and per sample in the
 ``beer-lambert`` integrator, so neither ever samples wavelengths.
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
+from colorshift.errors import InputError
 
 WAVELENGTH_MIN_NM = 360.0
 WAVELENGTH_MAX_NM = 830.0

@@ -14,7 +14,7 @@ from importlib import resources
 
 import numpy as np
 
-from .errors import InputError
+from colorshift.errors import InputError
 
 
 @dataclass(frozen=True, eq=False)

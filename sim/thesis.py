@@ -22,16 +22,16 @@ What the printed numbers are, and what is wrong with them (DESIGN.md section 1):
   0.00331 for blue (Table 3: 0.00639), and computes log(F/U)/(-phi), the opposite sign of eq. 3.2.
 
 :func:`table3` returns the printed values; :func:`eq_2_3_as_printed` evaluates eq. 2.3 literally;
-:func:`corrected` gives the absorption of this water from :mod:`sim.water.pure_water`.
+:func:`corrected` gives the absorption of this water from :mod:`colorshift.sim.water.pure_water`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .errors import check_choice
-from .water import pure_water
-from .water.seawater_density import sea_salt_g_per_l
+from colorshift.errors import check_choice
+from colorshift.sim.water import pure_water
+from colorshift.sim.water.seawater_density import sea_salt_g_per_l
 
 THESIS_TEMPERATURE_C = 27.55
 THESIS_SALINITY_PSU = 34.60

@@ -11,7 +11,7 @@ sys.path.insert(0, str(ROOT))
 @pytest.fixture
 def run_cli(capsys):
     """Run ``colorshift ARGS`` in-process; returns (exit_code, stdout, stderr)."""
-    from validation.cli import main
+    from colorshift.cli import main
 
     def run(*args):
         code = main([str(a) for a in args])

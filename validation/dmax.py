@@ -9,7 +9,7 @@ method), by an explicit criterion on a per-case metric:
                 true distance is >= threshold (default 0.5)
 ``spearman_within``  the same for the rank correlation within each material (colour held
                 fixed; the sweep's ``spearman_within`` column)
-``resolution``  the case passes while the 1-sigma range resolution (:mod:`validation.resolution`)
+``resolution``  the case passes while the 1-sigma range resolution (:mod:`colorshift.validation.resolution`)
                 is <= threshold m (default 0.5 m)
 ``resolution_block``  the same for the resolution of a b x b pixel object (the sweep's
                 ``resolution_block_px``; default 0.5 m)
@@ -56,9 +56,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
-from .report_io import atomic_write_csv
+from colorshift.files import atomic_write_csv
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ distance is plotted 'yellow = close'). Both correlations are computed on ``sense
 positive value means the estimator ranks distance the way it claims to, and a **negative
 ``spearman`` means it ranks distance backwards**. Both are invariant to any increasing affine map
 of ``p`` and so need no alignment; they are reported as NaN when ``p`` or ``g`` is constant over
-the valid pixels (no ranking information at all), which :mod:`validation.dmax` counts as a
+the valid pixels (no ranking information at all), which :mod:`colorshift.validation.dmax` counts as a
 failure.
 
 Alignment (``align``):
@@ -56,7 +56,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
 ALIGNMENTS = ("scale_shift", "median", "none")
 

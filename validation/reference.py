@@ -18,9 +18,9 @@ import json
 import math
 from pathlib import Path
 
-from sim.errors import InputError
+from colorshift.errors import InputError
 
-from .report_io import atomic_write_json
+from colorshift.files import atomic_write_json
 
 SCHEMA = "colorshift.reference/1"
 #: metric -> (absolute tolerance, relative tolerance); a value passes if within either.

@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice
 
 NOISE_MODES = ("auto", "realisations", "residual")
 FITS = ("range+depth", "range", "collinear", "too-few-pixels", "no-range-spread")

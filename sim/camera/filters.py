@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, check_range
-from ..spectral import GRID_NM
-from .sensitivities import read_rgb_csv
+from colorshift.errors import InputError, check_range
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.camera.sensitivities import read_rgb_csv
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import InputError, check_choice, check_range
+from colorshift.errors import InputError, check_choice, check_range
 
 BIT_DEPTHS = (8, 10, 12, 14, 16)
 ENCODINGS = ("srgb", "linear")

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..spectral import GRID_NM, trapezoid_weights
-from .filters import Filter, lens_filter
-from .sensitivities import CHANNELS, Camera
+from colorshift.errors import InputError
+from colorshift.sim.spectral import GRID_NM, trapezoid_weights
+from colorshift.sim.camera.filters import Filter, lens_filter
+from colorshift.sim.camera.sensitivities import CHANNELS, Camera
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..spectral import GRID_NM, WAVELENGTH_MAX_NM, WAVELENGTH_MIN_NM
+from colorshift.errors import InputError
+from colorshift.sim.spectral import GRID_NM, WAVELENGTH_MAX_NM, WAVELENGTH_MIN_NM
 
 CAMERAS = ("Nikon 5100 (NPL)", "Sigma SDMerill (NPL)")
 DEFAULT_CAMERA = "Nikon 5100 (NPL)"

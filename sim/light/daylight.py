@@ -23,8 +23,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import check_range
-from ..spectral import GRID_NM
+from colorshift.errors import check_range
+from colorshift.sim.spectral import GRID_NM
 
 DEFAULT_SUN_CCT_K = 5500.0
 DEFAULT_SUN_IRRADIANCE_560_W_M2_NM = 1.4

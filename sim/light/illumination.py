@@ -1,6 +1,6 @@
 """Sun and sky as seen from below a flat surface: what the analytic model and renderer share.
 
-The sun is a collimated beam refracted at the surface (:func:`sim.light.surface.refracted_sun`);
+The sun is a collimated beam refracted at the surface (:func:`colorshift.sim.light.surface.refracted_sun`);
 below the water its irradiance on a plane normal to the beam is
 E_w(l) = T(theta_s) cos(theta_s) / cos(theta_w) * E_sun(l). The sky is uniform radiance above
 the water; below it, within Snell's window, radiance is T(theta_air) n^2 L_sky(l) and zero
@@ -14,9 +14,10 @@ from functools import cached_property
 
 import numpy as np
 
-from ..errors import check_range
-from ..spectral import GRID_NM
-from . import daylight, surface
+from colorshift.errors import check_range
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.light import daylight
+from colorshift.sim.light import surface
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,7 +82,7 @@ def illumination(*, sun_zenith_deg: float = 30.0, sun_azimuth_deg: float = 0.0,
                  sky_enabled: bool = True,
                  sky_radiance_560_w_m2_sr_nm: float = daylight.DEFAULT_SKY_RADIANCE_560_W_M2_SR_NM,
                  refractive_index: float = surface.WATER_REFRACTIVE_INDEX) -> Illumination:
-    """Daylight (:mod:`sim.light.daylight`) above a flat surface with the sun at the given angles."""
+    """Daylight (:mod:`colorshift.sim.light.daylight`) above a flat surface with the sun at the given angles."""
     check_range(sun_zenith_deg, 0.0, 89.9, name="sun zenith", unit="deg")
     check_range(sun_azimuth_deg, -360.0, 360.0, name="sun azimuth", unit="deg")
     surface.check_refractive_index(refractive_index)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import check_range
+from colorshift.errors import check_range
 
 WATER_REFRACTIVE_INDEX = 1.34
 

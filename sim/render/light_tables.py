@@ -1,4 +1,4 @@
-"""The spectral tables the ``beer-lambert`` integrator looks up (see :mod:`sim.path_tables`).
+"""The spectral tables the ``beer-lambert`` integrator looks up (see :mod:`colorshift.sim.path_tables`).
 
 For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
 
@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import path_tables
-from ..scene.resolve import ResolvedScene
+from colorshift.sim import path_tables
+from colorshift.sim.scene.resolve import ResolvedScene
 
 PHASE_BINS = 2048
 #: Nodes of the path grid of the interreflection tables (their size grows with materials^2).
@@ -65,7 +65,7 @@ def phase_table(resolved: ResolvedScene) -> np.ndarray:
     water = resolved.water
     if not water.scatters:
         return np.full(PHASE_BINS, 1.0 / (4 * np.pi))
-    from ..water import seawater_scattering
+    from colorshift.sim.water import seawater_scattering
 
     bw = float(np.interp(PHASE_WAVELENGTH_NM, water.wavelength_nm, water.water_scattering_per_m))
     bp = float(np.interp(PHASE_WAVELENGTH_NM, water.wavelength_nm, water.particle_scattering_per_m))

@@ -1,4 +1,4 @@
-"""Building the Mitsuba scene from a :class:`sim.scene.resolve.ResolvedScene`.
+"""Building the Mitsuba scene from a :class:`colorshift.sim.scene.resolve.ResolvedScene`.
 
 * Objects: in-memory triangle meshes with two-sided diffuse BSDFs whose reflectance is the
   material's spectrum (1 nm, 360-830 nm).
@@ -20,10 +20,10 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from ..scene.resolve import ResolvedScene
-from ..spectral import GRID_NM
-from .integrators.common import SceneConstants
-from .light_tables import PHASE_BINS, light_tables, phase_table
+from colorshift.sim.scene.resolve import ResolvedScene
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.render.integrators.common import SceneConstants
+from colorshift.sim.render.light_tables import PHASE_BINS, light_tables, phase_table
 
 SAMPLER = "independent"
 BOX_HALF_WIDTH_M = 1000.0
@@ -141,7 +141,7 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
         tables = light_tables(r)
         scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky)
     else:
-        from ..spectral import trapezoid_weights
+        from colorshift.sim.spectral import trapezoid_weights
 
         weights = r.responses.weights.reshape(n_channels, -1)
         scene.integrator().configure(consts, weights / trapezoid_weights(GRID_NM)[None, :])

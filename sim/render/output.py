@@ -34,10 +34,10 @@ from typing import Callable
 
 import numpy as np
 
-from .. import imageio
-from ..camera.isp import process_pair
-from ..errors import InputError
-from .render import RenderResult
+from colorshift.sim import imageio
+from colorshift.sim.camera.isp import process_pair
+from colorshift.errors import InputError
+from colorshift.sim.render.render import RenderResult
 
 SCHEMA = "colorshift.render/1"
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scene.resolve import ResolvedScene
-from .integrators.common import GROUND_TRUTH
+from colorshift.sim.scene.resolve import ResolvedScene
+from colorshift.sim.render.integrators.common import GROUND_TRUTH
 
 #: Samples (pixels x spp) per pass when ``render.passes = 0``.
 SAMPLES_PER_PASS = 8_000_000
@@ -59,8 +59,8 @@ class Renderer:
     """A Mitsuba scene built once for one integrator, rendered as often as asked."""
 
     def __init__(self, resolved: ResolvedScene, *, integrator: str | None = None):
-        from . import mitsuba_scene
-        from .variants import use_variant
+        from colorshift.sim.render import mitsuba_scene
+        from colorshift.sim.render.variants import use_variant
 
         t0 = time.perf_counter()
         self.resolved = resolved

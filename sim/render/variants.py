@@ -1,7 +1,7 @@
 """Choosing and activating a Mitsuba variant.
 
 ``auto`` picks ``cuda_ad_spectral`` when Dr.Jit finds a CUDA device, else ``llvm_ad_spectral``
-when an LLVM >= 16 runtime exists (:mod:`sim.llvm`), else ``scalar_spectral`` with one warning
+when an LLVM >= 16 runtime exists (:mod:`colorshift.sim.llvm`), else ``scalar_spectral`` with one warning
 line: the scalar variant runs the project's Python integrators one ray at a time, so it is slow.
 """
 
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import sys
 
-from .. import llvm
-from ..errors import InputError, check_choice
+from colorshift.sim import llvm
+from colorshift.errors import InputError, check_choice
 
 VARIANTS = ("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")
 _ACTIVE: str | None = None
@@ -50,7 +50,7 @@ def use_variant(name: str = "auto") -> str:
 
     if _ACTIVE != variant:
         mi.set_variant(variant)
-        from .integrators import register
+        from colorshift.sim.render.integrators import register
 
         register()
         _ACTIVE = variant

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..errors import InputError
+from colorshift.errors import InputError
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,7 +145,7 @@ def _place(mesh, *, yaw_deg=0.0, tilt_deg=0.0, centre=(0, 0, 0)):
 
 
 def colorchecker(obj: dict, camera: dict, rng) -> list[Part]:
-    from .materials import COLORCHECKER_PATCHES
+    from colorshift.sim.scene.materials import COLORCHECKER_PATCHES
 
     x, y = obj["center_m"] if obj["center_m"] is not None else (0.0, camera["range_m"])
     depth = obj["depth_m"] if obj["depth_m"] is not None else camera["depth_m"]
@@ -199,7 +199,7 @@ BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sphere": sphere, "sand"
 
 
 def build(obj: dict, camera: dict, *, base_dir: str = ".") -> list[Part]:
-    """Meshes of one ``[[objects]]`` entry (already checked by :mod:`sim.scene.spec`)."""
+    """Meshes of one ``[[objects]]`` entry (already checked by :mod:`colorshift.sim.scene.spec`)."""
     rng = np.random.Generator(np.random.PCG64(obj["seed"]))
     if obj["kind"] == "mesh":
         parts = user_mesh(obj, camera, rng, base_dir=base_dir)

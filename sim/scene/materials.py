@@ -13,7 +13,7 @@ Registry :data:`MATERIALS`:
 ``rock``        reef rock / concrete: 0.15 at 400 nm to 0.25 at 700 nm.
 ``red-line``    a red measuring line: 0.05 below 580 nm, 0.60 above 620 nm.
 
-The five materials of the analytic "fast" scene (``validation.fast_cases``), kept here so that
+The five materials of the analytic "fast" scene (``colorshift.validation.cases.fast``), kept here so that
 the renderer can draw the same scene:
 
 ``grey25``      0.25, flat (concrete, grey rock)
@@ -36,9 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera.sensitivities import read_rgb_csv
-from ..errors import InputError, check_range
-from ..spectral import GRID_NM
+from colorshift.sim.camera.sensitivities import read_rgb_csv
+from colorshift.errors import InputError, check_range
+from colorshift.sim.spectral import GRID_NM
 
 _WL = GRID_NM
 

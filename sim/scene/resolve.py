@@ -6,13 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera.isp import ISPSettings
-from ..camera.response import ImageResponses, image_responses
-from ..camera.sensitivities import Camera, camera as camera_by_name
-from ..errors import InputError
-from ..light.illumination import Illumination, illumination
-from ..water.body import WaterBody, water_body
-from . import geometry, materials
+from colorshift.sim.camera.isp import ISPSettings
+from colorshift.sim.camera.response import ImageResponses, image_responses
+from colorshift.sim.camera.sensitivities import Camera, camera as camera_by_name
+from colorshift.errors import InputError
+from colorshift.sim.light.illumination import Illumination, illumination
+from colorshift.sim.water.body import WaterBody, water_body
+from colorshift.sim.scene import geometry
+from colorshift.sim.scene import materials
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,7 +107,7 @@ def _relative_to(base_dir: str, name):
 
 
 def resolve(spec: dict) -> ResolvedScene:
-    """Build water, light, camera, ISP and meshes for a spec from :func:`sim.scene.spec.load_scene`."""
+    """Build water, light, camera, ISP and meshes for a spec from :func:`colorshift.sim.scene.spec.load_scene`."""
     base_dir = spec["scene"].get("base_dir") or ""
     cam = dict(spec["camera"])
     cam["sensitivity"] = _relative_to(base_dir, cam["sensitivity"])

@@ -4,9 +4,9 @@ A scene is a TOML file with the sections of :data:`SCHEMA` plus a list of ``[[ob
 of a kind in :data:`OBJECT_SCHEMAS`. :func:`load_scene` reads one, applies ``--set``-style
 overrides (``camera.depth_m=5``, ``objects.0.material="grey50"``), fills in every default, and
 checks every value; an unknown key is named with the closest valid one. The result is a plain
-nested dict (JSON-ready, recorded in meta.json) that :mod:`sim.scene.resolve` turns into
+nested dict (JSON-ready, recorded in meta.json) that :mod:`colorshift.sim.scene.resolve` turns into
 physics and geometry. ``scenes/README.md`` is generated from these tables
-(``python -m sim.scene.docs``), so the documentation cannot drift from the code.
+(``python -m colorshift.sim.scene.docs``), so the documentation cannot drift from the code.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import InputError
+from colorshift.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
 _OBJECT_COMMON = {
     "kind": Key("str", REQUIRED, "Object kind.", required=True),
     "name": Key("str", "", "Free-text name (meta.json and the object_id legend)."),
-    "material": Key("any", "rock", "Material: a name from sim.scene.materials, a number in [0, 1] or a CSV path."),
+    "material": Key("any", "rock", "Material: a name from colorshift.sim.scene.materials, a number in [0, 1] or a CSV path."),
     "seed": Key("int", 0, "Seed of the procedural geometry.", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),

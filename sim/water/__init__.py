@@ -5,6 +5,6 @@ water type ("pure", the Jerlov types I ... 9C, or "custom" constituents) at a te
 salinity. The modules below it each implement one published model, named after its source.
 """
 
-from .body import WATER_TYPES, WaterBody, water_body
+from colorshift.sim.water.body import WATER_TYPES, WaterBody, water_body
 
 __all__ = ["WATER_TYPES", "WaterBody", "water_body"]

@@ -4,11 +4,11 @@
 model, unknown names are refused with the list of valid ones):
 
 ``pure``      pure water (salinity 0) or pure sea water (salinity > 0): absorption of
-              :mod:`sim.water.pure_water`, scattering of :mod:`sim.water.seawater_scattering`.
-``I`` ... ``9C``  the Jerlov types (:mod:`sim.water.jerlov_types`) in that pure sea water.
-``custom``    pure sea water plus CDOM, phytoplankton and particles (:mod:`sim.water.constituents`).
+              :mod:`colorshift.sim.water.pure_water`, scattering of :mod:`colorshift.sim.water.seawater_scattering`.
+``I`` ... ``9C``  the Jerlov types (:mod:`colorshift.sim.water.jerlov_types`) in that pure sea water.
+``custom``    pure sea water plus CDOM, phytoplankton and particles (:mod:`colorshift.sim.water.constituents`).
 
-All coefficients are in 1/m on :data:`sim.spectral.GRID_NM` (1 nm, 360-830 nm).
+All coefficients are in 1/m on :data:`colorshift.sim.spectral.GRID_NM` (1 nm, 360-830 nm).
 """
 
 from __future__ import annotations
@@ -17,11 +17,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..errors import InputError, check_choice
-from ..spectral import GRID_NM, as_wavelengths_nm
-from . import constituents, jerlov_types, pure_water, seawater_scattering
-from .phase_functions import PhaseFunction, phase_function
-from .seawater_density import check_salinity_psu, check_temperature_c, sea_salt_g_per_l
+from colorshift.errors import InputError, check_choice
+from colorshift.sim.spectral import GRID_NM, as_wavelengths_nm
+from colorshift.sim.water import constituents
+from colorshift.sim.water import jerlov_types
+from colorshift.sim.water import pure_water
+from colorshift.sim.water import seawater_scattering
+from colorshift.sim.water.phase_functions import PhaseFunction, phase_function
+from colorshift.sim.water.seawater_density import check_salinity_psu, check_temperature_c, sea_salt_g_per_l
 
 WATER_TYPES = ("pure",) + jerlov_types.JERLOV_TYPES + ("custom",)
 
@@ -146,7 +149,7 @@ def water_body(water_type: str = "pure", *, temperature_c: float = 20.0,
     b_w = seawater_scattering.scattering_per_m(wl, t, s)
     citations = list(pure_water.CITATIONS) + [seawater_scattering.CITATION]
     notes: list[str] = []
-    from .refractive_index import in_fit_range
+    from colorshift.sim.water.refractive_index import in_fit_range
     notes.append("pure-water scattering uses Quan & Fry's (1995) refractive index beyond its "
                  "400-700 nm fit" + ("" if in_fit_range(550.0, t, s) else
                                      " and beyond its 0-30 C / 0-35 PSU fit"))
@@ -169,7 +172,7 @@ def water_body(water_type: str = "pure", *, temperature_c: float = 20.0,
             b_p = constituents.particle_scattering_gordon_morel_1983(
                 wl, chlorophyll_mg_m3=chl, exponent=opts["particle_scattering_exponent"])
         else:
-            from ..errors import check_range
+            from colorshift.errors import check_range
             b550 = check_range(opts["particle_scattering_550_per_m"], 0.0, 50.0,
                                name="particle_scattering_550_per_m", unit="1/m")
             b_p = b550 * (550.0 / wl) ** float(opts["particle_scattering_exponent"])

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import tables
-from ..errors import check_range
+from colorshift.sim import tables
+from colorshift.errors import check_range
 
 CDOM_DEFAULT_SLOPE_PER_NM = 0.014
 BRICAUD_1998_RANGE_NM = (400.0, 700.0)

@@ -7,7 +7,7 @@ Mobley (2015), Appl. Opt. 54, 5392, DOI 10.1364/AO.54.005392 (inverted from Kd; 
 Solonenko & Mobley otherwise (I, IA, 7C, 9C).
 
 A type's a and b are pure water plus what is in it. We keep what is in it and add our own pure
-sea water (:mod:`sim.water.pure_water`, :mod:`sim.water.seawater_scattering`) at the requested
+sea water (:mod:`colorshift.sim.water.pure_water`, :mod:`colorshift.sim.water.seawater_scattering`) at the requested
 temperature and salinity, so that the fine structure of water absorption is Pope & Fry's at 1 nm
 rather than a 25 nm interpolation, and temperature and salinity act on it:
 
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError, check_choice
-from .pure_water import absorption_22c_per_m, smith_baker_1981
+from colorshift.errors import InputError, check_choice
+from colorshift.sim.water.pure_water import absorption_22c_per_m, smith_baker_1981
 
 JERLOV_TYPES = ("I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C")
 SOURCES = ("auto", "williamson2022", "solonenko2015")

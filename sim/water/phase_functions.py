@@ -26,7 +26,7 @@ from functools import cached_property
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import InputError, check_choice, check_range
+from colorshift.errors import InputError, check_choice, check_range
 
 #: bb/b of Petzold's average-particle phase function (Mobley et al. 2002).
 PETZOLD_BACKSCATTER_FRACTION = 0.0183

@@ -20,7 +20,7 @@ Temperature and salinity (Roettgers, McKee & Utschig 2014, DOI 10.1364/OE.22.025
     a(lambda, T, S) = a_22C(lambda) + Psi_T(lambda) * (T - 22 C) + Psi_S(lambda) * C_S
 
 with Psi_T in 1/(m K), Psi_S in 1/m per g/L of sea salt and C_S the sea-salt concentration in
-g/L (:func:`sim.water.seawater_density.sea_salt_g_per_l`). The reference temperature is that of
+g/L (:func:`colorshift.sim.water.seawater_density.sea_salt_g_per_l`). The reference temperature is that of
 the base table, 22 C: the thesis's eq. 2.2 omitted it (DESIGN.md section 1). Roettgers' Psi_S
 starts at 400 nm; below it Psi_S = 0, as in WOPP v3 (R. Roettgers et al., 'The Water Optical
 Properties Processor (WOPP)', ATBD, HZG 2016), which tabulates zero there.
@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import tables
-from ..spectral import as_wavelengths_nm
-from .seawater_density import check_salinity_psu, check_temperature_c, sea_salt_g_per_l
+from colorshift.sim import tables
+from colorshift.sim.spectral import as_wavelengths_nm
+from colorshift.sim.water.seawater_density import check_salinity_psu, check_temperature_c, sea_salt_g_per_l
 
 REFERENCE_TEMPERATURE_C = 22.0
 POPE_FRY_RANGE_NM = (380.0, 727.5)

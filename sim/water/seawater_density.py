@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import check_range
+from colorshift.errors import check_range
 
 TEMPERATURE_RANGE_C = (-2.0, 40.0)
 SALINITY_RANGE_PSU = (0.0, 42.0)

@@ -10,7 +10,7 @@ derivative of the refractive index) plus concentration fluctuations of sea salt:
     b         = 8 pi / 3 * beta(90) * (2 + delta) / (1 + delta)     [1/m]
 
 with depolarisation ratio delta = 0.039 (Farinato & Rowell 1976). Ingredients: refractive index
-(:mod:`sim.water.refractive_index`), isothermal compressibility (Lepple & Millero 1971, DOI
+(:mod:`colorshift.sim.water.refractive_index`), isothermal compressibility (Lepple & Millero 1971, DOI
 10.1016/0011-7471(71)90039-1), density (EOS-80) and the salinity derivative of the logarithm of
 water activity (Millero & Leung 1976, DOI 10.2475/ajs.276.9.1035), all as in Zhang et al.
 
@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .refractive_index import seawater_absolute
-from .seawater_density import density_unesco_1981_kg_m3
+from colorshift.sim.water.refractive_index import seawater_absolute
+from colorshift.sim.water.seawater_density import density_unesco_1981_kg_m3
 
 DEPOLARISATION_RATIO = 0.039
 _AVOGADRO = 6.0221417930e23

@@ -1,5 +1,5 @@
 """An independent, literal transliteration of the thesis's MATLAB appendix (no shared code with
-``estimator.thesis``): MATLAB's column-major reshapes, the per-row loops that replace +-Inf, and
+``colorshift.estimator.thesis``): MATLAB's column-major reshapes, the per-row loops that replace +-Inf, and
 min/max over ``Shift(isfinite(Shift))`` of the whole N x 3 matrix. Slow; small arrays only."""
 
 import numpy as np

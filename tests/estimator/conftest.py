@@ -9,14 +9,14 @@ import pytest
 
 @functools.lru_cache(maxsize=None)
 def _pair(**kwargs):
-    from estimator.synthetic import plane_pair
+    from colorshift.estimator.synthetic import plane_pair
 
     return plane_pair(**kwargs)
 
 
 def pair(isp=None, **kwargs):
     """plane_pair(**kwargs) cached; ``isp`` given as a tuple of ISPSettings items."""
-    from sim.camera.isp import ISPSettings
+    from colorshift.sim.camera.isp import ISPSettings
 
     if isp is not None:
         kwargs["isp"] = ISPSettings(**dict(isp))

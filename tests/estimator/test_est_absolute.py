@@ -1,12 +1,12 @@
-"""estimator.absolute: range from the camera depth and the optics, or from one known range."""
+"""colorshift.estimator.absolute: range from the camera depth and the optics, or from one known range."""
 
 import numpy as np
 import pytest
 from conftest import pair
 
-import estimator
-from estimator import absolute
-from sim.errors import InputError
+import colorshift.estimator
+from colorshift.estimator import absolute
+from colorshift.errors import InputError
 
 LOCKED16 = (("exposure", "locked"), ("noise", False), ("bit_depth", 16), ("encoding", "linear"))
 
@@ -26,7 +26,7 @@ def test_absolute_range_within_2_percent_up_to_8_m_of_path(case, water, isp):
     p = pair(isp=isp, camera_depth_m=depth, distance_m=distance, yaw_deg=yaw, width=32,
              height=24, water=water)
     assert np.nanmax(p.truth["path_m"]) <= 8.0
-    r = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
     assert r.quantity == "range" and r.primary == "range_m" and r.sense == 1
     assert r.valid.all()
     rel = r.maps["range_m"] / p.truth["range_m"] - 1
@@ -42,9 +42,9 @@ def test_given_normal_makes_a_tilted_plane_exact_and_the_default_does_not():
     fwd, right, _ = p.camera.frame()
     t = np.radians(20.0)
     n = -fwd * np.cos(t) + np.cross(right, -fwd) * np.sin(t)
-    good = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, normal=n)
+    good = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, normal=n)
     assert np.max(np.abs(good.maps["range_m"] / p.truth["range_m"] - 1)) < 1e-3
-    bad = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    bad = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
     assert np.max(np.abs(bad.maps["range_m"] / p.truth["range_m"] - 1)) > 0.02
 
 
@@ -54,12 +54,12 @@ def test_range_uncertainty_is_calibrated():
     isp = (("exposure", "locked"), ("noise", True), ("bit_depth", 12), ("encoding", "linear"),
            ("full_well_electrons", 40000.0))
     p = pair(isp=isp, seed=4, camera_depth_m=3.0, distance_m=3.0, width=48, height=36)
-    r = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
     z = ((r.maps["range_m"] - p.truth["range_m"]) / r.maps["range_sigma_m"])[r.valid]
     assert r.valid.mean() > 0.95
     assert 0.75 < np.std(z) < 1.25 and abs(np.mean(z)) < 0.25
     wrong = dict(p.meta, isp=dict(p.meta["isp"], noise=False))
-    r2 = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=wrong)
+    r2 = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=wrong)
     z2 = ((r2.maps["range_m"] - p.truth["range_m"]) / r2.maps["range_sigma_m"])[r2.valid]
     assert np.std(z2) > 4
 
@@ -71,26 +71,26 @@ def test_anchor_recovers_range_without_exposure_metadata():
     p = pair(isp=isp, camera_depth_m=4.0, distance_m=3.0, yaw_deg=35.0, width=40, height=30)
     blind = {k: v for k, v in p.meta.items() if k != "images"}
     with pytest.raises(InputError, match="exposure"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind)
     row, col = 15, 20
     anchor = (row, col, float(p.truth["range_m"][row, col]))
-    r = estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
                            anchor=anchor)
     assert r.quantity == "range" and r.info["anchor"]["range_m"] == anchor[2]
     rel = r.maps["range_m"][r.valid] / p.truth["range_m"][r.valid] - 1
     assert r.valid.mean() > 0.95 and np.max(np.abs(rel)) < 0.03
     with pytest.raises(InputError, match="outside"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
                            anchor=(99, 0, 2.0))
     with pytest.raises(InputError, match="needs anchor"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor")
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor")
 
 
 def test_anchoring_the_thesis_map_its_way_fails():
     """anchor_map applies the thesis's own reading (sense -1, its units): the ranges it gives
     are wrong by metres, and they fall where the truth rises."""
     p = pair(camera_depth_m=5.0, distance_m=3.0, yaw_deg=40.0, width=40, height=30)
-    th = estimator.estimate("thesis", p.unfiltered, p.filtered)
+    th = colorshift.estimator.estimate("thesis", p.unfiltered, p.filtered)
     row, col = 15, 20
     rng_map = absolute.anchor_map(th.maps["red"], th.valid, sense=th.sense,
                                   anchor=(row, col, float(p.truth["range_m"][row, col])))
@@ -112,15 +112,15 @@ def test_missing_meta_is_named(drop, match):
     else:
         del meta[drop[0]][drop[1]]
     with pytest.raises(InputError, match=match):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=meta)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=meta)
 
 
 def test_bad_options():
     p = pair(width=8, height=6)
     with pytest.raises(InputError, match="physics, anchor"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="laser")
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="laser")
     with pytest.raises(InputError, match="range_max_m"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, range_max_m=-1)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, range_max_m=-1)
     with pytest.raises(InputError, match="anchor must be"):
-        estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="anchor",
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="anchor",
                            anchor=(1, 2))

@@ -1,16 +1,16 @@
-"""estimator.beer_lambert and the effective-attenuation model, against analytic-model truth."""
+"""colorshift.estimator.beer_lambert and the effective-attenuation model, against analytic-model truth."""
 
 import numpy as np
 import pytest
 from conftest import pair
 
-import estimator
-from estimator import attenuation as att
-from estimator import beer_lambert as bl
-from estimator.geometry import range_from_path
-from estimator.meta import illumination_from_meta
-from sim.errors import InputError
-from sim.spectral import GRID_NM
+import colorshift.estimator
+from colorshift.estimator import attenuation as att
+from colorshift.estimator import beer_lambert as bl
+from colorshift.estimator.geometry import range_from_path
+from colorshift.estimator.meta import illumination_from_meta
+from colorshift.errors import InputError
+from colorshift.sim.spectral import GRID_NM
 
 LOCKED16 = (("exposure", "locked"), ("noise", False), ("bit_depth", 16), ("encoding", "linear"))
 LOCKED8_NOISY = (("exposure", "locked"), ("noise", True), ("bit_depth", 8))
@@ -30,7 +30,7 @@ def _range_differences(p, path_map):
 def _thesis_range_differences(p):
     """The thesis's reading of its red map: value differences are distance differences (its
     phi is in 1/m, so metres), larger = nearer (sense -1)."""
-    r = estimator.estimate("thesis", p.unfiltered, p.filtered)
+    r = colorshift.estimator.estimate("thesis", p.unfiltered, p.filtered)
     truth = p.truth["range_m"]
     c = np.unravel_index(np.argmin(np.abs(truth - np.median(truth))), truth.shape)
     m = r.sense * r.maps["red"]
@@ -48,7 +48,7 @@ def test_slanted_plane_range_differences_noise_free(isp):
     """Noise-free pairs of a plane turned 40 deg (ranges 2.2-5.5 m, 5 m deep): beer-lambert's
     range differences within 5 cm everywhere; the thesis's, read its way, off by metres."""
     p = pair(isp=isp, **SLANTED)
-    r = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
     assert r.quantity == "path" and r.sense == 1 and r.valid.all()
     d = _range_differences(p, r.maps["path_m"])
     assert np.max(np.abs(d)) < 0.05
@@ -64,7 +64,7 @@ def test_slanted_plane_range_differences_8bit_noisy():
     standard error, so range differences are compared on 8 x 8 block medians: within 1 m
     everywhere and 0.5 m RMS (seed fixed); the thesis's are not."""
     p = pair(isp=LOCKED8_NOISY, seed=3, **SLANTED)
-    r = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
     theta_w = illumination_from_meta(p.meta, method="test").sun_water_angle_rad
     est = _block_median(np.where(r.valid, range_from_path(p.camera, r.maps["path_m"], theta_w),
                                  np.nan))
@@ -82,11 +82,11 @@ def test_noise_model_standard_errors_are_calibrated(seed):
     switched off in the metadata gives errors far larger than the claimed sigma."""
     isp = (("exposure", "locked"), ("noise", True), ("bit_depth", 12), ("encoding", "linear"))
     p = pair(isp=isp, seed=seed, camera_depth_m=4.0, distance_m=2.5, width=64, height=48)
-    r = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
     z = ((r.maps["path_m"] - p.truth["path_m"]) / r.maps["path_sigma_m"])[r.valid]
     assert 0.8 < np.std(z) < 1.2 and abs(np.mean(z)) < 0.2
     wrong = dict(p.meta, isp=dict(p.meta["isp"], noise=False))
-    r2 = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=wrong)
+    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=wrong)
     z2 = ((r2.maps["path_m"] - p.truth["path_m"]) / r2.maps["path_sigma_m"])[r2.valid]
     assert np.std(z2) > 5
 
@@ -96,11 +96,11 @@ def test_auto_exposure_is_undone_from_meta_and_without_it_the_result_is_relative
     p = pair(isp=isp, **SLANTED)
     assert p.meta["images"]["unfiltered"]["exposure_scale"] != \
         p.meta["images"]["filtered"]["exposure_scale"]
-    r = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
     assert r.quantity == "path"
     assert np.max(np.abs(r.maps["path_m"] - p.truth["path_m"])) < 0.10
     blind = {k: v for k, v in p.meta.items() if k != "images"}
-    r2 = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind)
+    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind)
     assert r2.quantity == "relative" and any("unknown" in n for n in r2.notes)
     # the unknown exposure ratio is recovered from the red/green consistency: the true one is
     true_shift = np.log(p.meta["images"]["filtered"]["exposure_scale"]
@@ -112,7 +112,7 @@ def test_auto_exposure_is_undone_from_meta_and_without_it_the_result_is_relative
     # and a known exposure given explicitly wins over missing meta
     scales = (p.meta["images"]["unfiltered"]["exposure_scale"],
               p.meta["images"]["filtered"]["exposure_scale"])
-    r3 = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind,
+    r3 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind,
                             exposure_scales=scales)
     np.testing.assert_allclose(r3.maps["path_m"], r.maps["path_m"], atol=1e-9)
 
@@ -125,7 +125,7 @@ def test_masks_are_counted_and_never_clamped():
     f[1, :4, 0] = 255                     # saturated
     u[2, :3, 0] = 1                       # a code of 1: SNR ~ 3.5 (quantisation) -> min_snr 5
     u[3, :5, :] = 0                       # no usable channel at all
-    r = estimator.estimate("beer-lambert", u, f, meta=p.meta, min_snr=5.0)
+    r = colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, min_snr=5.0)
     assert r.masked["red.zero"] == 6 + 5
     assert r.masked["red.saturated"] == 4
     assert r.masked["red.below_noise_floor"] >= 3
@@ -143,8 +143,8 @@ def test_lookup_tables_match_the_direct_computation():
     """The 8-bit tables give what the general code gives for the same codes (float input,
     processed, 8-bit quantisation)."""
     p = pair(isp=LOCKED8_NOISY, seed=5, width=40, height=30, yaw_deg=30.0)
-    a = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
-    b = estimator.estimate("beer-lambert", p.unfiltered / 255.0, p.filtered / 255.0, meta=p.meta,
+    a = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    b = colorshift.estimator.estimate("beer-lambert", p.unfiltered / 255.0, p.filtered / 255.0, meta=p.meta,
                            kind="processed", bit_depth=8)
     for k in a.maps:
         # the 8-bit path combines the channels in single precision (complex64 weights)
@@ -162,30 +162,30 @@ def test_out_buffers_and_inputs_not_mutated():
     shape = u.shape[:2]
     out = {k: np.empty(shape) for k in bl.MAP_KEYS}
     out["valid"] = np.empty(shape, bool)
-    r = estimator.estimate("beer-lambert", u, f, meta=p.meta, out=out)
+    r = colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, out=out)
     assert r.maps["path_m"] is out["path_m"] and r.valid is out["valid"]
     assert np.array_equal(u, p.unfiltered) and np.array_equal(f, p.filtered)
     with pytest.raises(InputError, match="out\\['valid'\\]"):
-        estimator.estimate("beer-lambert", u, f, meta=p.meta, out={"valid": np.empty(shape)})
+        colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, out={"valid": np.empty(shape)})
 
 
 def test_missing_meta_keys_are_named():
     p = pair(width=8, height=6)
     with pytest.raises(InputError, match="needs the render metadata"):
-        estimator.estimate("beer-lambert", p.unfiltered, p.filtered)
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered)
     m = {k: v for k, v in p.meta.items() if k != "water"}
     with pytest.raises(InputError, match=r"meta\['water'\]"):
-        estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
     m = dict(p.meta, camera={k: v for k, v in p.meta["camera"].items() if k != "sensitivity"})
     with pytest.raises(InputError, match=r"meta\['camera'\]\['sensitivity'\]"):
-        estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
 
 
 # --- the model --------------------------------------------------------------------------------
 
 
 def _narrow_band_camera(centres_nm=(600.0, 530.0, 450.0)):
-    from sim.camera.sensitivities import Camera
+    from colorshift.sim.camera.sensitivities import Camera
 
     s = np.zeros((len(GRID_NM), 3))
     for k, c in enumerate(centres_nm):
@@ -194,10 +194,10 @@ def _narrow_band_camera(centres_nm=(600.0, 530.0, 450.0)):
 
 
 def _tables(camera=None, filter_name="flip4-dive", water_type="I"):
-    from sim.camera.filters import lens_filter
-    from sim.camera.sensitivities import camera as sensor
-    from sim.light.illumination import illumination
-    from sim.water import water_body
+    from colorshift.sim.camera.filters import lens_filter
+    from colorshift.sim.camera.sensitivities import camera as sensor
+    from colorshift.sim.light.illumination import illumination
+    from colorshift.sim.water import water_body
 
     return att.spectral_tables(camera=camera or sensor(), lens_filter=lens_filter(filter_name),
                                water=water_body(water_type).without_scattering(),
@@ -207,7 +207,7 @@ def _tables(camera=None, filter_name="flip4-dive", water_type="I"):
 def test_a_monochromatic_channel_carries_no_range_information():
     """U/F = 1/T(l) whatever the path: the slope of g vanishes; only bandwidth makes it range
     dependent (the defect the thesis missed)."""
-    from sim.camera.filters import lens_filter
+    from colorshift.sim.camera.filters import lens_filter
 
     model = att.path_model(_tables(_narrow_band_camera()), normal=(0, -1, 0), depth_hint_m=5.0)
     t = lens_filter("flip4-dive").transmittance
@@ -222,7 +222,7 @@ def test_a_monochromatic_channel_carries_no_range_information():
 def test_effective_attenuation_identities():
     """beta of a 1 nm channel is c at that wavelength; for wide bands g' = beta_F - beta_U and
     beta_U lies between the band's smallest and largest c."""
-    from sim.water import water_body
+    from colorshift.sim.water import water_body
 
     model = att.path_model(_tables(_narrow_band_camera()), normal=(0, 0, 1))
     c600 = water_body("I").without_scattering().c(600.0)
@@ -254,9 +254,9 @@ def test_non_monotone_channels_are_inverted_on_their_first_branch_only():
 
 
 def _segment_scene(with_water_and_sand=True):
-    from estimator.geometry import Camera, plane_ranges
-    from estimator.synthetic import scene_pair
-    from sim.camera.isp import ISPSettings
+    from colorshift.estimator.geometry import Camera, plane_ranges
+    from colorshift.estimator.synthetic import scene_pair
+    from colorshift.sim.camera.isp import ISPSettings
 
     cam = Camera(depth_m=6.0, width=48, height=36, fov_deg=50.0, pitch_deg=-20.0)
     wall = plane_ranges(cam, point_m=(0, 3.0, -6), normal=(0, -1, 0))
@@ -282,7 +282,7 @@ def _segment_scene(with_water_and_sand=True):
 
 def test_segmentation_finds_open_water_and_sand():
     p, truth = _segment_scene()
-    r = estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta, segment=True)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta, segment=True)
     labels = r.extras["segment"]
     for code in (0, 1, 2):
         assert np.mean(labels[truth == code] == code) > 0.9, code
@@ -292,7 +292,7 @@ def test_segmentation_finds_open_water_and_sand():
     assert np.isnan(r.maps["path_m"][labels != 0]).all()
     # negative control: a plain wall has neither
     q, _ = _segment_scene(with_water_and_sand=False)
-    r2 = estimator.estimate("beer-lambert", q.unfiltered, q.filtered, meta=q.meta, segment=True)
+    r2 = colorshift.estimator.estimate("beer-lambert", q.unfiltered, q.filtered, meta=q.meta, segment=True)
     assert np.count_nonzero(r2.extras["segment"]) == 0
 
 

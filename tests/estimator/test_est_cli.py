@@ -7,7 +7,7 @@ import pytest
 from conftest import pair
 from PIL import Image
 
-from estimator import io as eio
+from colorshift.estimator import io as eio
 
 
 def _write_pair(tmp_path, p, fmt="png"):
@@ -140,8 +140,8 @@ def test_errors_are_one_line_and_leave_nothing(run_cli, tmp_path):
 
 
 def test_a_failure_while_writing_leaves_nothing(run_cli, tmp_path, monkeypatch):
-    from estimator import figures
-    from sim.errors import InputError
+    from colorshift.estimator import figures
+    from colorshift.errors import InputError
 
     def boom(*a, **k):
         raise InputError("simulated failure while drawing")
@@ -166,7 +166,7 @@ def test_force_replaces_only_when_complete(run_cli, tmp_path):
 
 
 def test_help_documents_every_option(run_cli):
-    from validation.commands.estimate import estimate
+    from colorshift.cli.estimate import estimate
 
     code, out, _ = run_cli("estimate", "--help")
     assert code == 0

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from conftest import pair
 
-import estimator
-from estimator.meta import build_meta, illumination_from_meta, water_from_meta
-from sim.errors import InputError
+import colorshift.estimator
+from colorshift.estimator.meta import build_meta, illumination_from_meta, water_from_meta
+from colorshift.errors import InputError
 
 GOOD = np.full((4, 5, 3), 100, np.uint8)
 
@@ -42,56 +42,56 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("method", estimator.METHODS)
+@pytest.mark.parametrize("method", colorshift.estimator.METHODS)
 @pytest.mark.parametrize("bad, match", BAD)
 def test_bad_images_are_refused(method, bad, match):
     meta = pair(width=5, height=4).meta
     good = GOOD if not (isinstance(bad, np.ndarray) and bad.dtype.kind == "f") else np.ones((4, 5, 3))
     for args in ((bad, good), (good, bad)):
         with pytest.raises(InputError) as exc:
-            estimator.estimate(method, *args, meta=meta)
+            colorshift.estimator.estimate(method, *args, meta=meta)
         msg = str(exc.value)
         assert match in msg and "\n" not in msg
 
 
-@pytest.mark.parametrize("method", estimator.METHODS)
+@pytest.mark.parametrize("method", colorshift.estimator.METHODS)
 def test_mismatched_pairs_are_refused(method):
     meta = pair(width=5, height=4).meta
     with pytest.raises(InputError, match="image sizes differ"):
-        estimator.estimate(method, GOOD, GOOD[:3], meta=meta)
+        colorshift.estimator.estimate(method, GOOD, GOOD[:3], meta=meta)
     with pytest.raises(InputError, match="same dtype"):
-        estimator.estimate(method, GOOD, GOOD.astype(np.uint16), meta=meta)
+        colorshift.estimator.estimate(method, GOOD, GOOD.astype(np.uint16), meta=meta)
 
 
 def test_unknown_method_lists_the_valid_ones():
     with pytest.raises(InputError, match="choose one of: thesis, beer-lambert, absolute"):
-        estimator.estimate("beer_lambert", GOOD, GOOD)
+        colorshift.estimator.estimate("beer_lambert", GOOD, GOOD)
     with pytest.raises(InputError, match="meta must be a dict"):
-        estimator.estimate("thesis", GOOD, GOOD, meta="meta.json")
+        colorshift.estimator.estimate("thesis", GOOD, GOOD, meta="meta.json")
 
 
 def test_values_a_calibration_cannot_produce_are_refused():
     meta = pair(width=5, height=4).meta
     with pytest.raises(InputError, match="above 1"):
-        estimator.estimate("beer-lambert", GOOD * 2.0, GOOD * 2.0, meta=meta, kind="processed")
+        colorshift.estimator.estimate("beer-lambert", GOOD * 2.0, GOOD * 2.0, meta=meta, kind="processed")
     with pytest.raises(InputError, match="must be floating point"):
-        estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, kind="radiance")
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, kind="radiance")
     with pytest.raises(InputError, match="above 1023"):
         g = np.full((4, 5, 3), 2000, np.uint16)
-        estimator.estimate("beer-lambert", g, g, meta=meta, bit_depth=10)
+        colorshift.estimator.estimate("beer-lambert", g, g, meta=meta, bit_depth=10)
     with pytest.raises(InputError, match="min_snr"):
-        estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, min_snr=-1)
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, min_snr=-1)
     with pytest.raises(InputError, match="unknown channel"):
-        estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, channels=("red", "cyan"))
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, channels=("red", "cyan"))
     with pytest.raises(InputError, match="says 5x4 pixels"):
-        estimator.estimate("absolute", GOOD[:, :4], GOOD[:, :4], meta=meta,
+        colorshift.estimator.estimate("absolute", GOOD[:, :4], GOOD[:, :4], meta=meta,
                            exposure_scales=(1.0, 1.0))
 
 
 def test_meta_round_trip_rebuilds_the_optics():
     """build_meta -> water_from_meta / illumination_from_meta give back the same optics."""
-    from sim.light.illumination import illumination
-    from sim.water import water_body
+    from colorshift.sim.light.illumination import illumination
+    from colorshift.sim.water import water_body
 
     for w in (water_body("IB", temperature_c=27.55, salinity_psu=34.6).without_scattering(),
               water_body("custom", chlorophyll_mg_m3=0.5, cdom_a440_per_m=0.05),
@@ -109,12 +109,12 @@ def test_meta_round_trip_rebuilds_the_optics():
 
 def test_importing_estimator_leaves_mitsuba_and_drjit_out():
     code = ("import sys, numpy as np\n"
-            "import estimator, estimator.thesis, estimator.beer_lambert, estimator.absolute\n"
-            "import estimator.attenuation, estimator.geometry, estimator.synthetic, estimator.io\n"
-            "import estimator.figures, estimator.meta, estimator.inputs\n"
-            "from estimator.synthetic import plane_pair\n"
+            "import estimator, colorshift.estimator.thesis, colorshift.estimator.beer_lambert, estimator.absolute\n"
+            "import colorshift.estimator.attenuation, colorshift.estimator.geometry, colorshift.estimator.synthetic, estimator.io\n"
+            "import colorshift.estimator.figures, colorshift.estimator.meta, estimator.inputs\n"
+            "from colorshift.estimator.synthetic import plane_pair\n"
             "p = plane_pair(width=6, height=4)\n"
-            "for m in estimator.METHODS: estimator.estimate(m, p.unfiltered, p.filtered, meta=p.meta)\n"
+            "for m in colorshift.estimator.METHODS: colorshift.estimator.estimate(m, p.unfiltered, p.filtered, meta=p.meta)\n"
             "bad = [m for m in ('mitsuba', 'drjit') if m in sys.modules]\n"
             "print('loaded:', bad)\n"
             "sys.exit(1 if bad else 0)\n")

@@ -1,4 +1,4 @@
-"""The compiled 8-bit kernels (estimator._kernels) against the pure-numpy paths: the same bits.
+"""The compiled 8-bit kernels (colorshift.estimator._kernels) against the pure-numpy paths: the same bits.
 
 ``thesis``: every map bit for bit (NaN payloads included) and the limits and counts, with and
 without zeros, across chunk boundaries, on both replacement routes; both paths also equal
@@ -10,10 +10,10 @@ import pytest
 from appendix_reference import appendix
 from conftest import pair
 
-import estimator
-from estimator import _kernels
-from estimator import thesis
-from sim.errors import InputError
+import colorshift.estimator
+from colorshift.estimator import _kernels
+from colorshift.estimator import thesis
+from colorshift.errors import InputError
 
 pytest.importorskip("numba")
 
@@ -179,8 +179,8 @@ def test_beer_lambert_kernel_gives_the_numpy_paths_bits_with_masks(jit):
     u[2, :3, 0] = 1
     u[3, :5, :] = 0
     for min_snr in (0.0, 5.0):
-        a = jit(True, estimator.estimate, "beer-lambert", u, f, meta=p.meta, min_snr=min_snr)
-        _same_bl(a, jit(False, estimator.estimate, "beer-lambert", u, f, meta=p.meta,
+        a = jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta, min_snr=min_snr)
+        _same_bl(a, jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta,
                         min_snr=min_snr))
     assert a.masked["red.zero"] == 11 and a.masked["no_usable_channel"] == 5
 
@@ -192,43 +192,43 @@ def test_beer_lambert_kernel_channels_and_relative_mode(jit, channels):
     blind = {k: v for k, v in p.meta.items() if k != "images"}
     for meta in (p.meta, blind):
         kw = dict(meta=meta, channels=channels)
-        _same_bl(jit(True, estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw),
-                 jit(False, estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw))
+        _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw),
+                 jit(False, colorshift.estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw))
 
 
 def test_beer_lambert_kernel_counts_across_chunks_and_reused_buffers(jit, rng):
     """Many masked pixels in no order (the packed counters), over several chunks; out=
     buffers reused; non-contiguous inputs."""
-    from estimator import beer_lambert as bl
+    from colorshift.estimator import beer_lambert as bl
 
     p = pair(isp=LOCKED8_NOISY, seed=7, width=96, height=70)
     u, f = p.unfiltered.copy(), p.filtered.copy()
     hit = rng.random(u.shape) < 0.3
     u[hit] = rng.choice(np.array([0, 1, 255], np.uint8), size=np.count_nonzero(hit))
-    ref = jit(False, estimator.estimate, "beer-lambert", u, f, meta=p.meta)
+    ref = jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta)
     assert sum(v for k, v in ref.masked.items() if "." in k) > 3000
     out = {k: np.full(u.shape[:2], 3.0) for k in bl.MAP_KEYS}
     out["valid"] = np.zeros(u.shape[:2], bool)
     for _ in range(2):
-        _same_bl(jit(True, estimator.estimate, "beer-lambert", u, f, meta=p.meta, out=out), ref)
+        _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta, out=out), ref)
     fv = np.ascontiguousarray(f[:, ::-1])[:, ::-1]
-    _same_bl(jit(True, estimator.estimate, "beer-lambert", u, fv, meta=p.meta), ref)
+    _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, fv, meta=p.meta), ref)
 
 
 @pytest.mark.parametrize("on", [True, False])
 def test_thesis_entry_point_valid_mask_and_buffer(jit, rng, on):
     u, f = _codes(rng, (20, 30), zeros=False)
     out = {"valid": np.zeros((20, 30), bool)}
-    r = jit(on, estimator.estimate, "thesis", u, f, out=out)
+    r = jit(on, colorshift.estimator.estimate, "thesis", u, f, out=out)
     assert r.valid is out["valid"] and r.valid.all() and r.masked["zero_over_zero"] == 0
     u[3, 4] = f[3, 4] = 0                               # 0/0 in every channel
     u[5, 6, 0] = 0                                      # an infinity: replaced, still valid
     for channel in ("red", "rgb"):
-        r = jit(on, estimator.estimate, "thesis", u, f, out=out, channel=channel)
+        r = jit(on, colorshift.estimator.estimate, "thesis", u, f, out=out, channel=channel)
         assert r.valid is out["valid"] and r.masked["zero_over_zero"] == 1
         assert not r.valid[3, 4] and np.count_nonzero(~r.valid) == 1
     with pytest.raises(InputError, match="out\\['valid'\\]"):
-        jit(on, estimator.estimate, "thesis", u, f, out={"valid": np.zeros((20, 30))})
+        jit(on, colorshift.estimator.estimate, "thesis", u, f, out={"valid": np.zeros((20, 30))})
 
 
 def test_new_outputs_are_separate_contiguous_arrays(rng):
@@ -243,7 +243,7 @@ def test_new_outputs_are_separate_contiguous_arrays(rng):
             assert not np.shares_memory(a, b)
     u, f = _codes(rng, (9, 11))
     m = thesis.estimate(u, f)
-    r = estimator.estimate("beer-lambert", *_bl_pair(), meta=pair(isp=LOCKED8, width=12,
+    r = colorshift.estimator.estimate("beer-lambert", *_bl_pair(), meta=pair(isp=LOCKED8, width=12,
                                                                   height=9).meta)
     for maps in ([m[k] for k in (*THESIS_MAPS, "difference")], [*r.maps.values(), r.valid]):
         for i, a in enumerate(maps):

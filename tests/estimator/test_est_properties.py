@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import estimator
+import colorshift.estimator
 
 SETTINGS = dict(derandomize=True, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
@@ -63,7 +63,7 @@ def _check(result, shape):
 def test_beer_lambert_uint8(pair_):
     u, f = pair_
     u0, f0 = u.copy(), f.copy()
-    r = estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape))
+    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape))
     _check(r, u.shape[:2])
     assert r.masked["no_usable_channel"] + int(r.valid.sum()) == u.shape[0] * u.shape[1]
     assert np.array_equal(u, u0) and np.array_equal(f, f0)
@@ -73,7 +73,7 @@ def test_beer_lambert_uint8(pair_):
 @given(float_pairs())
 def test_beer_lambert_float_radiance(pair_):
     u, f = pair_
-    r = estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape, isp=False))
+    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape, isp=False))
     _check(r, u.shape[:2])
     zero = (u == 0) | (f == 0)
     assert r.masked["red.zero"] == int(np.count_nonzero(zero[..., 0]))
@@ -83,7 +83,7 @@ def test_beer_lambert_float_radiance(pair_):
 @given(uint8_pairs())
 def test_absolute_uint8(pair_):
     u, f = pair_
-    r = estimator.estimate("absolute", _frozen(u), _frozen(f), meta=_meta(u.shape))
+    r = colorshift.estimator.estimate("absolute", _frozen(u), _frozen(f), meta=_meta(u.shape))
     _check(r, u.shape[:2])
     assert np.all(r.maps["range_m"][r.valid] > 0)
     assert np.isfinite(r.maps["range_sigma_m"][r.valid]).all()
@@ -95,5 +95,5 @@ def test_thesis_never_writes_to_inputs(pair_):
     u, f = pair_
     if not ((u > 0) & (f > 0)).any() and ((u == 0) != (f == 0)).any():
         return      # MATLAB's own failure case, tested elsewhere
-    r = estimator.estimate("thesis", _frozen(u), _frozen(f))
+    r = colorshift.estimator.estimate("thesis", _frozen(u), _frozen(f))
     assert not np.isinf(r.maps["red"]).any()        # the appendix replaces every infinity

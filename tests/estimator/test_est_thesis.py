@@ -1,14 +1,14 @@
-"""estimator.thesis against an independent transliteration of the MATLAB appendix."""
+"""colorshift.estimator.thesis against an independent transliteration of the MATLAB appendix."""
 
 import numpy as np
 import pytest
 from appendix_reference import MatlabError, appendix
 from conftest import pair
 
-import estimator
-from estimator import thesis
-from sim.errors import InputError
-from sim import thesis as sim_thesis
+import colorshift.estimator
+from colorshift.estimator import thesis
+from colorshift.errors import InputError
+from colorshift.sim import thesis as sim_thesis
 
 
 def _awkward_pair(rng, shape=(23, 31), dtype=np.uint8):
@@ -100,8 +100,8 @@ def test_sign_equation_is_eq_3_2(rng):
     expected = -np.log(u[..., 0][ok] / f[..., 0][ok]) / sim_thesis.APPENDIX_PHI_PER_M["red"]
     np.testing.assert_allclose(e["red"][ok], expected, rtol=1e-12)
     np.testing.assert_allclose(e["red"][ok], -a["red"][ok], rtol=1e-12)
-    assert estimator.estimate("thesis", u, f).sense == -1
-    assert estimator.estimate("thesis", u, f, sign="equation").sense == 1
+    assert colorshift.estimator.estimate("thesis", u, f).sense == -1
+    assert colorshift.estimator.estimate("thesis", u, f, sign="equation").sense == 1
 
 
 def test_coefficients_as_printed():
@@ -144,7 +144,7 @@ def test_out_buffers_are_filled_and_inputs_untouched(rng):
 
 def test_uniform_entry_point():
     p = pair(width=24, height=16)
-    r = estimator.estimate("thesis", p.unfiltered, p.filtered)
+    r = colorshift.estimator.estimate("thesis", p.unfiltered, p.filtered)
     assert set(r.maps) == {"red", "green", "blue", "rgb"} and r.primary == "red"
     assert r.quantity == "relative" and r.sense == -1 and r.valid.all()
     assert all(m.dtype == np.float64 and m.shape == (16, 24) for m in r.maps.values())
@@ -165,7 +165,7 @@ def test_red_map_grows_with_path_against_the_thesis_reading():
 def test_figures_are_written(tmp_path, rng):
     from PIL import Image
 
-    from estimator import figures
+    from colorshift.estimator import figures
 
     u, f = _awkward_pair(rng, shape=(12, 16))
     m = thesis.estimate(u, f)

@@ -5,13 +5,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim.analytic import PixelGeometry, linear_images
-from sim.camera.response import ImageResponses, image_responses
-from sim.camera.sensitivities import camera
-from sim.errors import InputError
-from sim.light.illumination import illumination
-from sim.spectral import GRID_NM
-from sim.water import water_body
+from colorshift.sim.analytic import PixelGeometry, linear_images
+from colorshift.sim.camera.response import ImageResponses, image_responses
+from colorshift.sim.camera.sensitivities import camera
+from colorshift.errors import InputError
+from colorshift.sim.light.illumination import illumination
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.water import water_body
 
 
 def _geometry(shape=(6, 8), *, range_m=2.0, depth_m=8.3, normal=(0.0, -1.0, 0.0), seed=0):
@@ -81,7 +81,7 @@ def test_sky_on_horizontal_surface_at_zero_depth():
     resp = _delta_response(560.0)
     rho = np.full((1, len(GRID_NM)), 1.0)
     v = linear_images(_geometry(depth_m=0.0, range_m=0.0, normal=(0, 0, 1)), rho, _no_water(), il, resp)
-    from sim.light import surface
+    from colorshift.sim.light import surface
     ta = np.linspace(0, np.pi / 2, 100001)
     t_mean = 2 * np.trapezoid(surface.fresnel_transmittance(ta, 1.0, il.refractive_index) * np.cos(ta) * np.sin(ta), ta)
     lsky = il.sky_radiance_w_m2_sr_nm[np.searchsorted(GRID_NM, 560.0)]

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from sim.camera.filters import FILTERS, lens_filter
-from sim.camera.response import image_responses
-from sim.camera.sensitivities import CAMERAS, camera
-from sim.errors import InputError
-from sim.spectral import GRID_NM
+from colorshift.sim.camera.filters import FILTERS, lens_filter
+from colorshift.sim.camera.response import image_responses
+from colorshift.sim.camera.sensitivities import CAMERAS, camera
+from colorshift.errors import InputError
+from colorshift.sim.spectral import GRID_NM
 
 
 @pytest.mark.parametrize("name", CAMERAS)

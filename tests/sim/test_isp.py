@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from sim.camera import isp
-from sim.errors import InputError
+from colorshift.sim.camera import isp
+from colorshift.errors import InputError
 
 
 def _image(seed=0, shape=(24, 32, 3)):

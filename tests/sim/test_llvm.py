@@ -2,8 +2,8 @@
 
 import pytest
 
-from sim import llvm
-from sim.errors import InputError
+from colorshift.sim import llvm
+from colorshift.errors import InputError
 
 
 @pytest.mark.parametrize("path, major", [
@@ -33,7 +33,7 @@ def test_status_says_what_to_do():
 
 
 def test_without_llvm_auto_falls_back_to_scalar_with_one_line(monkeypatch, capsys):
-    from sim.render import variants
+    from colorshift.sim.render import variants
 
     monkeypatch.setattr(variants, "_has_cuda", lambda: False)
     monkeypatch.setattr(variants.llvm, "status", lambda: llvm.LLVMStatus(None, None, "missing"))

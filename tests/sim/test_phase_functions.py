@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from sim.water.phase_functions import (FournierForand, HenyeyGreenstein, PetzoldHarbor,
+from colorshift.errors import InputError
+from colorshift.sim.water.phase_functions import (FournierForand, HenyeyGreenstein, PetzoldHarbor,
                                        phase_function)
 
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from sim.water import pure_water
-from sim.water.seawater_density import density_unesco_1981_kg_m3, sea_salt_g_per_l
+from colorshift.errors import InputError
+from colorshift.sim.water import pure_water
+from colorshift.sim.water.seawater_density import density_unesco_1981_kg_m3, sea_salt_g_per_l
 
 
 @pytest.mark.parametrize("wl, expected", [
@@ -42,7 +42,7 @@ def test_kou_1993_and_smith_baker_1981_splices():
 
 @pytest.mark.parametrize("wl, psi_t, psi_s", [
     # Roettgers et al. (2014) values as quoted in the thesis's Table 3 (psi_T and the 510/620 nm
-    # psi_S agree with the paper's data; 440 nm psi_S is the thesis's error, see sim.thesis).
+    # psi_S agree with the paper's data; 440 nm psi_S is the thesis's error, see colorshift.sim.thesis).
     (440.0, 2.96e-6, None), (510.0, 7.71e-5, 1.75e-6), (620.0, 5.39e-4, 8.38e-5),
 ])
 def test_roettgers_2014_points(wl, psi_t, psi_s):

@@ -10,9 +10,9 @@ test can see an error of the size it is meant to catch.
 import numpy as np
 import pytest
 
-from sim.analytic import PixelGeometry, linear_images
-from sim.scene.resolve import resolve
-from sim.scene.spec import check_scene_dict
+from colorshift.sim.analytic import PixelGeometry, linear_images
+from colorshift.sim.scene.resolve import resolve
+from colorshift.sim.scene.spec import check_scene_dict
 
 Z_MAX = 4.0
 
@@ -31,7 +31,7 @@ def _spec(**over):
 
 
 def _renders(resolved, integrator, k, spp):
-    from sim.render.render import render
+    from colorshift.sim.render.render import render
 
     return [render(resolved, integrator=integrator, spp=spp, seed=100 + i, progress=False) for i in range(k)]
 
@@ -152,7 +152,7 @@ def test_multiple_scattering_left_out_of_beer_lambert_is_small_in_clear_water():
 
 
 def test_same_seed_same_images_and_different_seed_differs():
-    from sim.render.render import render
+    from colorshift.sim.render.render import render
 
     resolved = resolve(_spec(**{"water__type": "IB", "water__scattering": True}))
     a = render(resolved, progress=False)
@@ -167,8 +167,8 @@ def test_same_seed_same_images_and_different_seed_differs():
 
 @pytest.mark.parametrize("integrator", ["beer-lambert", "volpathmis"])
 def test_no_nan_or_inf_in_a_full_scene(integrator):
-    from sim.render.render import render
-    from sim.scene.spec import load_scene
+    from colorshift.sim.render.render import render
+    from colorshift.sim.scene.spec import load_scene
 
     spec = load_scene("scenes/smoke.toml", ["camera.width=32", "camera.height=18", "render.spp=4",
                                             "water.type=\"3C\""])
@@ -179,7 +179,7 @@ def test_no_nan_or_inf_in_a_full_scene(integrator):
 
 
 def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
-    from sim.render.render import render
+    from colorshift.sim.render.render import render
 
     yaw = 35.0
     spec = _spec(**{"camera__width": 40, "camera__height": 24, "render__spp": 64})

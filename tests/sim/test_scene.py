@@ -5,11 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from sim.scene import geometry
-from sim.scene.docs import render_markdown
-from sim.scene.resolve import resolve
-from sim.scene.spec import apply_override, check_scene_dict, load_scene, parse_override
+from colorshift.errors import InputError
+from colorshift.sim.scene import geometry
+from colorshift.sim.scene.docs import render_markdown
+from colorshift.sim.scene.resolve import resolve
+from colorshift.sim.scene.spec import apply_override, check_scene_dict, load_scene, parse_override
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "scenes").glob("*.toml")) + sorted((ROOT / "scenes" / "thesis").glob("*.toml"))

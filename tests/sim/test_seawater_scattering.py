@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from sim.water import seawater_scattering as zhang
-from sim.water.refractive_index import seawater_absolute, seawater_quan_fry_1995
+from colorshift.sim.water import seawater_scattering as zhang
+from colorshift.sim.water.refractive_index import seawater_absolute, seawater_quan_fry_1995
 
 
 def test_zhang_hu_2009_table1_pure_water_beta90():

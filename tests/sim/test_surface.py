@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from sim.light import surface
-from sim.light.illumination import illumination
+from colorshift.errors import InputError
+from colorshift.sim.light import surface
+from colorshift.sim.light.illumination import illumination
 
 
 def test_fresnel_normal_incidence_is_two_percent():

@@ -1,6 +1,6 @@
 import pytest
 
-from sim import thesis
+from colorshift.sim import thesis
 
 
 def test_table3_as_printed():

@@ -3,10 +3,10 @@ import warnings
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from sim.spectral import GRID_NM
-from sim.water import WATER_TYPES, water_body
-from sim.water import jerlov_types, pure_water
+from colorshift.errors import InputError
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.water import WATER_TYPES, water_body
+from colorshift.sim.water import jerlov_types, pure_water
 
 
 def test_every_type_covers_360_to_830nm_with_positive_extinction():

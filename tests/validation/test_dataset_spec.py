@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from validation.dataset_spec import (draw, load_dataset_spec, parse_dataset_spec, plan_sample,
+from colorshift.errors import InputError
+from colorshift.validation.datasets.spec import (draw, load_dataset_spec, parse_dataset_spec, plan_sample,
                                      sample_seed_sequence, sample_seeds)
-from validation.dataset_verify import _check_ground_truth
+from colorshift.validation.datasets.verify import _check_ground_truth
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "scenes" / "smoke.toml"
@@ -243,7 +243,7 @@ def test_cli_refuses_a_folder_that_is_not_a_dataset(run_cli, tmp_path):
 
 
 def test_verify_and_open_refuse_what_is_not_a_dataset(run_cli, tmp_path):
-    from validation import datasets
+    from colorshift.validation import datasets
 
     code, _, err = run_cli("dataset", "verify", tmp_path / "nope")
     assert code == 2 and "does not exist" in err
@@ -263,7 +263,7 @@ def test_the_run_loop_stops_at_the_first_failure_and_names_the_sample():
     import concurrent.futures as cf
     import threading
 
-    from validation.dataset_run import _run
+    from colorshift.validation.datasets.run import _run
 
     ran = []
     lock = threading.Lock()
@@ -295,7 +295,7 @@ def test_a_dead_worker_becomes_a_one_line_resumable_error():
     import concurrent.futures as cf
     from concurrent.futures.process import BrokenProcessPool
 
-    from validation.dataset_run import DatasetError, _run
+    from colorshift.validation.datasets.run import DatasetError, _run
 
     def task(job):
         raise BrokenProcessPool("A process in the process pool was terminated abruptly")
@@ -310,8 +310,8 @@ def test_the_readme_example_spec_plans_and_builds():
     import re
     import tomllib
 
-    from sim.scene.resolve import resolve
-    from validation.dataset_spec import parse_dataset_spec
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.validation.datasets.spec import parse_dataset_spec
 
     text = (ROOT / "scenes" / "datasets" / "README.md").read_text()
     block = re.search(r"```toml\n(.*?)```", text, re.S).group(1)
@@ -325,7 +325,7 @@ def test_the_readme_example_spec_plans_and_builds():
 
 
 def test_quiet_progress_writes_plain_log_lines(capsys):
-    from validation.dataset_run import _Progress
+    from colorshift.validation.datasets.run import _Progress
 
     p = _Progress(total=10, done=4, name="smoke", bar=False, log_every_s=0.0)
     p.update()
@@ -351,7 +351,7 @@ def test_object_keys_follow_the_object_list_set_replaces(tmp_path):
 
 def test_cli_an_unreachable_scheduler_leaves_nothing(run_cli, tmp_path, monkeypatch):
     pytest.importorskip("distributed")
-    monkeypatch.setattr("validation.dataset_run.SCHEDULER_TIMEOUT_S", 2)
+    monkeypatch.setattr("colorshift.validation.datasets.run.SCHEDULER_TIMEOUT_S", 2)
     out = tmp_path / "never"
     code, _, err = run_cli("dataset", "generate", ROOT / "scenes" / "datasets" / "smoke.toml", "--out", out,
                            "--scheduler", "tcp://127.0.0.1:9", "--quiet")
@@ -360,7 +360,7 @@ def test_cli_an_unreachable_scheduler_leaves_nothing(run_cli, tmp_path, monkeypa
 
 
 def test_manifest_documents_every_ground_truth_map_the_renderer_writes():
-    from sim.render.integrators.common import GROUND_TRUTH
-    from validation.dataset_manifest import GROUND_TRUTH_MAPS
+    from colorshift.sim.render.integrators.common import GROUND_TRUTH
+    from colorshift.validation.datasets.manifest import GROUND_TRUTH_MAPS
 
     assert tuple(GROUND_TRUTH_MAPS) == GROUND_TRUTH

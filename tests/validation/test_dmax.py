@@ -1,13 +1,13 @@
-"""validation.dmax: the crossing, its interpolation and every explicit outcome."""
+"""colorshift.validation.dmax: the crossing, its interpolation and every explicit outcome."""
 
 import math
 
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from validation.dmax import d_max, dmax_columns, dmax_table, write_dmax_csv
-from validation.report_io import read_csv
+from colorshift.errors import InputError
+from colorshift.validation.dmax import d_max, dmax_columns, dmax_table, write_dmax_csv
+from colorshift.files import read_csv
 
 
 def test_linear_crossing_hand_computed():
@@ -66,7 +66,7 @@ def test_non_monotone_metric_is_flagged():
 
 
 def test_isotonic_median_hand_computed():
-    from validation.dmax import isotonic_median
+    from colorshift.validation.dmax import isotonic_median
 
     # non-increasing: (0.6, 0.7) pool to 0.6, then (0.3, 0.55) pool to 0.3
     fit = isotonic_median([0.9, 0.6, 0.7, 0.3, 0.55], increasing=False)

@@ -1,12 +1,12 @@
-"""validation.metrics: hand-computed values, invariances and refusals."""
+"""colorshift.validation.metrics: hand-computed values, invariances and refusals."""
 
 import math
 
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from validation.metrics import METRIC_KEYS, compute, pearson, spearman
+from colorshift.errors import InputError
+from colorshift.validation.metrics import METRIC_KEYS, compute, pearson, spearman
 
 
 def test_hand_computed_values_without_alignment():
@@ -163,9 +163,9 @@ def test_bad_input_is_one_clear_error(kwargs, match):
     assert "\n" not in str(info.value)
 
 
-# --- range resolution (validation.resolution) -------------------------------------------------
+# --- range resolution (colorshift.validation.resolution) -------------------------------------------------
 
-from validation.resolution import range_resolution  # noqa: E402
+from colorshift.validation.resolution import range_resolution  # noqa: E402
 
 SEC_W = 1.0 / math.cos(math.radians(22.0))
 
@@ -263,13 +263,13 @@ def test_ranks_agree_with_scipy_including_ties():
     rng = np.random.default_rng(11)
     x = rng.integers(0, 6, 200).astype(float)      # many ties
     y = x + rng.normal(0, 2, 200)
-    from validation.metrics import _rank
+    from colorshift.validation.metrics import _rank
     assert np.allclose(_rank(x), rankdata(x))
     assert spearman(x, y) == pytest.approx(spearmanr(x, y).statistic, rel=1e-12)
 
 
 def test_block_mean_hand_computed_and_partial_blocks():
-    from validation.resolution import block_mean
+    from colorshift.validation.resolution import block_mean
 
     x = np.arange(16.0).reshape(4, 4)
     mask = np.ones((4, 4), bool)
@@ -289,7 +289,7 @@ def test_block_mean_hand_computed_and_partial_blocks():
 
 
 def test_blocks_average_down_independent_noise_but_not_correlated_noise():
-    from validation.resolution import block_mean
+    from colorshift.validation.resolution import block_mean
 
     rng = np.random.default_rng(9)
     shape = (96, 120)
@@ -312,7 +312,7 @@ def test_blocks_average_down_independent_noise_but_not_correlated_noise():
 
 
 def test_group_intercepts_stop_colour_leaking_into_the_slope():
-    from validation.resolution import block_mean, one_hot
+    from colorshift.validation.resolution import block_mean, one_hot
 
     rng = np.random.default_rng(12)
     shape = (64, 80)

@@ -1,7 +1,7 @@
 """The committed regression reference of the estimators (scenes/sweeps/reference/*.json).
 
 A rerun of each regression sweep must reproduce the reference within the tolerances of
-validation.reference.TOLERANCES. If an intended change moves a metric, rewrite the reference
+colorshift.validation.reference.TOLERANCES. If an intended change moves a metric, rewrite the reference
 with `colorshift validate scenes/sweeps/regression-<x>.toml --out DIR --update-reference` in the
 same commit, and say why in its message.
 """
@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from validation import reference
-from validation.sweep import EstimatorBackend, default_backend, load_spec, run_sweep
+from colorshift.validation import reference
+from colorshift.validation.sweeps.sweep import EstimatorBackend, default_backend, load_spec, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 

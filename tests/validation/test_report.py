@@ -1,4 +1,4 @@
-"""validation.report: a self-contained report.html with every section."""
+"""colorshift.validation.report: a self-contained report.html with every section."""
 
 import re
 from pathlib import Path
@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.errors import InputError
-from validation import sweep as sw
-from validation.report import SECTIONS, write_report
+from colorshift.errors import InputError
+from colorshift.validation.sweeps import sweep as sw
+from colorshift.validation.report.html import SECTIONS, write_report
 
 HERE = Path(__file__).parent
 

@@ -1,9 +1,9 @@
-"""validation.fast_cases and validation.sweep: geometry, determinism, spec checks, resume.
+"""colorshift.validation.cases.fast and colorshift.validation.sweeps.sweep: geometry, determinism, spec checks, resume.
 
 The estimators here are TEST DOUBLES, not estimators: they read the ground truth back from the
 case's meta data (by re-tracing the fast scene) and return it with seeded noise, reversed, or
 not at all. They exercise the sweep machinery with answers known in advance. The real
-``estimator.estimate`` is exercised by ``test_end_to_end_with_the_real_estimator``, which is
+``colorshift.estimator.estimate`` is exercised by ``test_end_to_end_with_the_real_estimator``, which is
 skipped until the estimator branch is merged.
 """
 
@@ -23,13 +23,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.camera.isp import ISPSettings
-from sim.errors import InputError
-from sim.light.surface import refracted_sun
-from validation import sweep as sw
-from validation.fast_cases import (FastCaseParams, MATERIALS, camera_rays, fast_case,
+from colorshift.sim.camera.isp import ISPSettings
+from colorshift.errors import InputError
+from colorshift.sim.light.surface import refracted_sun
+from colorshift.validation.sweeps import sweep as sw
+from colorshift.validation.cases.fast import (FastCaseParams, MATERIALS, camera_rays, fast_case,
                                    reflectance_spectra, trace)
-from validation.report_io import read_csv
+from colorshift.files import read_csv
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "scenes" / "sweeps" / "smoke-fast.toml"
@@ -168,7 +168,7 @@ def test_wall_above_the_surface_is_refused():
 
 @dataclass(frozen=True, eq=False)
 class DoubleResult:
-    """Shaped like estimator.EstimateResult."""
+    """Shaped like colorshift.estimator.EstimateResult."""
 
     maps: dict
     primary: str
@@ -360,7 +360,7 @@ cdom_a440_per_m = 0.3
 
 
 def test_the_render_runner_draws_the_fast_scene(tmp_path):
-    # The same case, fast and rendered: the Mitsuba scene of validation.render_cases is the fast
+    # The same case, fast and rendered: the Mitsuba scene of colorshift.validation.cases.render is the fast
     # scene, so object ids agree wherever both see one object (but for the odd pixel on an edge
     # whose centre and random samples fall on different sides), and ranges agree to within the
     # rendered pixels' sample averaging.
@@ -567,8 +567,8 @@ def test_thesis_standin_on_the_smoke_spec(tmp_path):
 def test_a_missing_estimator_is_one_clear_error(tmp_path, monkeypatch):
     import sys
 
-    monkeypatch.setitem(sys.modules, "estimator", None)  # import estimator -> ImportError
-    with pytest.raises(InputError, match="estimator.estimate is not available"):
+    monkeypatch.setitem(sys.modules, "colorshift.estimator", None)  # import -> ImportError
+    with pytest.raises(InputError, match="colorshift.estimator.estimate is not available"):
         sw.run_sweep(_spec(tmp_path), tmp_path / "none", quiet=True)
 
 
@@ -591,11 +591,11 @@ def test_a_result_that_breaks_the_interface_stops_the_sweep(tmp_path, broken, ma
 
 
 def test_end_to_end_with_the_real_estimator(tmp_path):
-    import estimator
+    import colorshift.estimator
 
     res = sw.run_sweep(SMOKE, tmp_path / "e2e", quiet=True)
-    assert res.n_cases == 8 and len(res.rows) == 8 * len(estimator.METHODS)
-    assert {r["method"] for r in res.rows} == set(estimator.METHODS)
+    assert res.n_cases == 8 and len(res.rows) == 8 * len(colorshift.estimator.METHODS)
+    assert {r["method"] for r in res.rows} == set(colorshift.estimator.METHODS)
     for r in res.rows:
         assert r["quantity"] in ("relative", "path", "range") or r["status"].startswith("estimator error")
         if r["status"] == "ok":

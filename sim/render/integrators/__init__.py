@@ -12,8 +12,8 @@ import mitsuba as mi
 
 
 def register() -> None:
-    from .beer_lambert import BeerLambertIntegrator
-    from .channels import ChannelsIntegrator
+    from colorshift.sim.render.integrators.beer_lambert import BeerLambertIntegrator
+    from colorshift.sim.render.integrators.channels import ChannelsIntegrator
 
     mi.register_integrator("colorshift_beer_lambert", lambda props: BeerLambertIntegrator(props))
     mi.register_integrator("colorshift_channels", lambda props: ChannelsIntegrator(props))

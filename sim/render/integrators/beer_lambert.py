@@ -21,7 +21,7 @@ The phase function is the water's tabulated mixture at 550 nm. Paths with more e
 estimated: in very clear water, where b/c reaches 0.3 in the blue, multiple scattering is a few
 percent of the blue light (``volpathmis`` has it all; see the renderer benchmark).
 
-Every spectral integral is a lookup in :mod:`sim.render.light_tables` by total path length, so
+Every spectral integral is a lookup in :mod:`colorshift.sim.render.light_tables` by total path length, so
 no wavelength is sampled and the noise is only geometric. The outputs are the (image x channel)
 AOVs followed by the ground truth of :data:`common.GROUND_TRUTH`; the spectrum output is 0.
 """
@@ -32,8 +32,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from ..light_tables import PHASE_BINS, LightTables
-from .common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
+from colorshift.sim.render.light_tables import PHASE_BINS, LightTables
+from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
                      primary_hit)
 
 

@@ -21,8 +21,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from ...spectral import GRID_NM
-from .common import GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, ground_truth, primary_hit
+from colorshift.sim.spectral import GRID_NM
+from colorshift.sim.render.integrators.common import GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, ground_truth, primary_hit
 
 
 class ChannelsIntegrator(mi.SamplingIntegrator):

@@ -6,7 +6,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from ... import path_tables
+from colorshift.sim import path_tables
 
 #: Ground-truth AOVs, in order: range (m, along the ray), z (m, along the camera axis), depth (m
 #: below the surface of the seen point), sun_path (m of water along the refracted sun), path
@@ -48,7 +48,7 @@ class SceneConstants:
         # Snell's window, sampled in theta with probability proportional to g(theta) sin(theta).
         edges = np.linspace(0.0, self.window_half_angle, WINDOW_BINS + 1)
         fine = np.linspace(0.0, self.window_half_angle, WINDOW_BINS * 16 + 1)
-        from ...light.surface import underwater_sky_radiance_factor
+        from colorshift.sim.light.surface import underwater_sky_radiance_factor
 
         dens = underwater_sky_radiance_factor(fine, self.n) * np.sin(fine)
         cdf = np.concatenate([[0.0], np.cumsum((dens[1:] + dens[:-1]) / 2 * np.diff(fine))])

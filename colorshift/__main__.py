@@ -1,0 +1,5 @@
+import sys
+
+from colorshift.cli import main
+
+sys.exit(main())

@@ -1,0 +1,12 @@
+"""One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
+
+from colorshift.cli.bench import bench
+from colorshift.cli.dataset import dataset
+from colorshift.cli.demo import demo
+from colorshift.cli.doctor import doctor
+from colorshift.cli.estimate import estimate
+from colorshift.cli.optics import optics
+from colorshift.cli.render import render
+from colorshift.cli.validate import validate
+
+COMMANDS = [optics, render, estimate, validate, demo, dataset, bench, doctor]

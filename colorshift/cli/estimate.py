@@ -1,0 +1,179 @@
+"""``colorshift estimate``: distance maps from one filtered/unfiltered image pair."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import click
+
+from colorshift.errors import InputError
+
+METHOD_CHOICES = ("thesis", "beer-lambert", "absolute")
+
+
+def _parse_anchor(text):
+    if text is None:
+        return None
+    parts = [t for t in str(text).replace(" ", "").split(",") if t]
+    try:
+        row, col, rng = int(parts[0]), int(parts[1]), float(parts[2])
+        if len(parts) != 3:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise InputError(f"--anchor must be ROW,COL,RANGE_M (e.g. 540,960,2.0), not {text!r}") from None
+    return row, col, rng
+
+
+def _say(msg: str, quiet: bool):
+    if not quiet:
+        click.echo(f"colorshift estimate: {msg}", err=True)
+
+
+@click.command()
+@click.option("--unfiltered", "unfiltered_path", required=True,
+              type=click.Path(dir_okay=False, path_type=Path),
+              help="The image taken without a filter: PNG (8 or 16 bit) or JPEG after the camera "
+                   "pipeline, or EXR with linear camera RGB in channels R, G, B.")
+@click.option("--filtered", "filtered_path", required=True,
+              type=click.Path(dir_okay=False, path_type=Path),
+              help="The image taken through the red filter, same format and size.")
+@click.option("--method", "method", required=True, type=click.Choice(METHOD_CHOICES),
+              help="thesis: the 2017 MATLAB appendix exactly (relative maps red/green/blue/rgb). "
+                   "beer-lambert: linear signal, exposure and per-channel effective attenuation "
+                   "from the spectral model (path_m, m of water). absolute: range_m from the "
+                   "camera depth and optics (needs --meta), or from one known range (--anchor).")
+@click.option("--meta", "meta_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="meta.json of the pair (camera, filter, water, sun, ISP, "
+                                 "exposures). beer-lambert and absolute need it.")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
+              help="Folder to create with maps.exr (one float32 channel per map, plus 'valid'), "
+                   "result.json and figures/*.png. Written to a temporary folder first and "
+                   "renamed at the end, so nothing is left half-written.")
+@click.option("--coefficients", default="appendix", show_default=True,
+              type=click.Choice(["appendix", "table3", "corrected"]),
+              help="thesis only: phi per channel, as the appendix uses them, as Table 3 prints "
+                   "them, or the corrected absorption of that water.")
+@click.option("--sign", default="appendix", show_default=True,
+              type=click.Choice(["appendix", "equation"]),
+              help="thesis only: log(F/U)/(-phi) as the appendix computes it, or eq. 3.2.")
+@click.option("--crop", is_flag=True, default=False,
+              help="Cut the filtered image to the unfiltered one's size from the top-left corner "
+                   "(what the appendix did silently) instead of refusing different sizes.")
+@click.option("--anchor", "anchor_text", default=None, metavar="ROW,COL,RANGE_M",
+              help="absolute only: a known range (m) at one pixel (a laser rangefinder); "
+                   "switches absolute to anchor mode.")
+@click.option("--min-snr", "min_snr", default=3.0, show_default=True, type=float,
+              help="beer-lambert/absolute: pixel-channels with a signal-to-noise ratio below "
+                   "this in either image are masked.")
+@click.option("--normal", default="auto", show_default=True,
+              type=click.Choice(["auto", "camera-axis", "up"]),
+              help="beer-lambert/absolute: surface orientation assumed for the sun/sky balance "
+                   "(auto: square to the camera's optical axis).")
+@click.option("--segment", is_flag=True, default=False,
+              help="beer-lambert: mask open water and sand found from the blue channel.")
+@click.option("--figures/--no-figures", default=True, show_default=True,
+              help="Draw the 3-D mesh figures (straight-on and rotated views) as PNG.")
+@click.option("--max-grid", default=160, show_default=True, type=click.IntRange(8, 2000),
+              help="Largest number of mesh nodes per side in the figures (maps are decimated).")
+@click.option("--force", is_flag=True, default=False,
+              help="Replace --out if it exists (only once the new results are complete).")
+@click.option("--quiet", is_flag=True, default=False, help="No progress lines on stderr.")
+def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coefficients, sign,
+             crop, anchor_text, min_snr, normal, segment, figures, max_grid, force, quiet):
+    """Turn an image pair into distance maps with one estimator and write them to --out.
+
+    Example: colorshift estimate --unfiltered out/pair/unfiltered.png --filtered
+    out/pair/filtered.png --meta out/pair/meta.json --method beer-lambert --out out/maps
+    """
+    import numpy as np
+
+    import colorshift.estimator
+    from colorshift.estimator import io as eio
+    from colorshift.estimator import meta as emeta
+
+    anchor = _parse_anchor(anchor_text)
+    if anchor is not None and method != "absolute":
+        raise InputError("--anchor is only for --method absolute")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not force and (not out_dir.is_dir() or any(out_dir.iterdir())):
+        raise InputError(f"--out {out_dir} exists and is not empty; choose a new folder or pass "
+                         "--force to replace it")
+    t0 = time.perf_counter()
+    _say(f"reading {unfiltered_path} and {filtered_path}", quiet)
+    u, u_info = eio.read_image(unfiltered_path)
+    f, f_info = eio.read_image(filtered_path)
+    if u_info["format"] != f_info["format"] or u_info["bit_depth"] != f_info["bit_depth"]:
+        raise InputError(f"the pair must share one format: unfiltered is {u_info['format']} "
+                         f"({u_info['bit_depth'] or 'float'} bit), filtered {f_info['format']} "
+                         f"({f_info['bit_depth'] or 'float'} bit)")
+    meta = emeta.load(meta_path) if meta_path is not None else None
+    options = {}
+    if method == "thesis":
+        options.update(coefficients=coefficients, sign=sign, crop=crop)
+    else:
+        options.update(min_snr=min_snr, normal=normal, crop=crop)
+        if u_info["kind"] == "radiance":
+            options["kind"] = "radiance"
+        if method == "beer-lambert":
+            options["segment"] = segment
+        if method == "absolute" and anchor is not None:
+            options.update(mode="anchor", anchor=anchor)
+    if segment and method != "beer-lambert":
+        raise InputError("--segment is only for --method beer-lambert")
+    _say(f"estimating ({method}) on {u.shape[1]}x{u.shape[0]} pixels", quiet)
+    result = colorshift.estimator.estimate(method, u, f, meta=meta, **options)
+
+    parent = out_dir.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=parent))
+    try:
+        maps = dict(result.maps)
+        maps["valid"] = result.valid.astype(np.float32)
+        _say("writing maps.exr", quiet)
+        eio.write_exr(tmp / "maps.exr", maps)
+        written = ["maps.exr"]
+        if figures:
+            from colorshift.estimator import figures as figs
+
+            fig_dir = tmp / "figures"
+            fig_dir.mkdir()
+            _say("drawing mesh figures", quiet)
+            if method == "thesis":
+                tm = result.extras["thesis_maps"]
+                paths = figs.thesis_figures(tm, fig_dir, unfiltered=u if u.dtype == np.uint8 else None,
+                                            filtered=f if f.dtype == np.uint8 else None,
+                                            max_grid=max_grid)
+            else:
+                paths = figs.result_figures(result, fig_dir, max_grid=max_grid)
+            written += [f"figures/{p.name}" for p in paths]
+        summary = result.summary()
+        summary.update({"inputs": {"unfiltered": str(unfiltered_path), "filtered": str(filtered_path),
+                                   "meta": None if meta_path is None else str(meta_path),
+                                   "format": u_info},
+                        "options": {k: (list(v) if isinstance(v, tuple) else v)
+                                    for k, v in options.items()},
+                        "files": written + ["result.json"],
+                        "seconds": round(time.perf_counter() - t0, 3)})
+        (tmp / "result.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+        if out_dir.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old.", dir=parent))
+            out_dir.rename(old / out_dir.name)
+            tmp.rename(out_dir)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            tmp.rename(out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    stats = summary["primary_stats"]
+    click.echo(f"{method}: {result.primary} ({result.quantity}, sense {result.sense:+d}), "
+               f"{summary['valid_pixels']} of {u.shape[0] * u.shape[1]} pixels valid"
+               + (f", median {stats['median']:.4g}" if stats else ""))
+    masked = {k: v for k, v in result.masked.items() if v}
+    if masked:
+        click.echo("masked: " + ", ".join(f"{k} {v}" for k, v in sorted(masked.items())))
+    click.echo(f"wrote {out_dir}")

@@ -1,0 +1,38 @@
+"""``colorshift render``: a scene file to a filtered/unfiltered pair with ground truth."""
+
+from __future__ import annotations
+
+import click
+
+
+@click.command()
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Output folder (created; must be empty unless --overwrite).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+              help="Override a scene key, e.g. --set camera.depth_m=5 --set objects.0.material=grey50 "
+                   "(values are TOML: numbers, true/false, \"strings\", [lists]). Repeatable.")
+@click.option("--overwrite", is_flag=True, help="Replace the contents of an existing --out folder.")
+@click.option("--quiet", is_flag=True, help="No progress bar or summary.")
+def render(scene, out_dir, overrides, overwrite, quiet):
+    """Render SCENE (a TOML scene file, see scenes/README.md) with Mitsuba 3.
+
+    Writes to --out: unfiltered.exr and filtered.exr (linear camera RGB, float32),
+    filtered-<filter>.exr for every filter, unfiltered.png and filtered.png after the camera
+    pipeline (.jpg when isp.jpeg_quality > 0), ground_truth.exr (range, z, depth, sun_path,
+    path, normal, object_id, valid) and meta.json (resolved scene, seeds, versions, timings).
+    All files appear together or not at all.
+    """
+    from colorshift.sim.render.output import write_render
+    from colorshift.sim.render.render import render as run
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.scene.spec import load_scene
+
+    spec = load_scene(scene, list(overrides))
+    resolved = resolve(spec)
+    result = run(resolved, progress=not quiet)
+    path = write_render(result, out_dir, overwrite=overwrite)
+    if not quiet:
+        cam = spec["camera"]
+        click.echo(f"rendered {cam['width']}x{cam['height']} at {result.spp} spp with {result.integrator} "
+                   f"({result.variant}) in {result.timings_s['total_s']:.1f} s -> {path}")

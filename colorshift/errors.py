@@ -23,13 +23,19 @@ def check_range(value, lo: float, hi: float, *, name: str, unit: str = "") -> fl
     return x
 
 
+def suggest(name, valid) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``valid`` to ``name``, or ``""``: the one
+    did-you-mean hint of every message."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), [str(v) for v in valid], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def check_choice(value: str, choices, *, name: str) -> str:
     """Return ``value`` if it is one of ``choices``, else raise naming the valid ones."""
     choices = list(choices)
     if value not in choices:
-        import difflib
-        close = difflib.get_close_matches(str(value), [str(c) for c in choices], n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise InputError(f"unknown {name} {value!r}{hint}; choose one of: "
+        raise InputError(f"unknown {name} {value!r}{suggest(value, choices)}; choose one of: "
                          + ", ".join(str(c) for c in choices))
     return value

@@ -1,9 +1,14 @@
-"""Atomic file writing for everything the validation harness writes (results, D_max, reports).
+"""Atomic writing of files and folders: the one implementation every command uses.
 
-A file is written under a temporary name in the same folder, flushed and fsync'ed, then renamed
+* Files (:func:`atomic_write_bytes`, ``_text``, ``_json``, ``_csv``): a file is written under a temporary name in the same folder, flushed and fsync'ed, then renamed
 over the target with :func:`os.replace`, which is atomic on POSIX and Windows: a reader (or a
 resumed run after a kill) sees either the old file or the complete new one, never a torn one.
 Temporary names start with ``.`` and end with ``.tmp`` so that globbing for results skips them.
+* Folders (:func:`atomic_folder`): a command that writes a whole folder in one pass (``render``,
+  ``estimate``, ``demo``) fills a temporary sibling ``.NAME.XXXX.tmp`` and renames it to ``NAME``
+  only when everything is in it; an existing folder is swapped out in two renames. Resumable
+  commands (``validate``, ``dataset generate``) instead write every file atomically into their
+  folder and resume from what is complete.
 """
 
 from __future__ import annotations
@@ -14,6 +19,9 @@ import json
 import math
 import os
 import tempfile
+import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -100,3 +108,44 @@ def atomic_write_csv(path, rows, columns) -> Path:
 def read_csv(path) -> list[dict]:
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
+
+
+def check_output_folder(out, *, overwrite: bool, flag: str = "--overwrite") -> Path:
+    """Refuse an existing, non-empty ``out`` unless ``overwrite``; refuse a file. Call it before any work."""
+    from colorshift.errors import InputError
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output folder {out} is a file; choose a folder")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        raise InputError(f"output folder {out} exists and is not empty; choose another or pass {flag}")
+    return out
+
+
+@contextmanager
+def atomic_folder(out, *, overwrite: bool = False, flag: str = "--overwrite") -> Iterator[Path]:
+    """``with atomic_folder(out) as tmp:`` write everything into ``tmp``; on a clean exit ``tmp``
+    becomes ``out`` (replacing it when ``overwrite``), on any exception it is removed and ``out`` is
+    left as it was."""
+    out = check_output_folder(out, overwrite=overwrite, flag=flag)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    os.chmod(tmp, 0o777 & ~_umask())         # mkdtemp makes it 0700: the folder a user gets follows the umask
+    try:
+        yield tmp
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -32,7 +32,7 @@ Where the appendix and the text disagree (the appendix wins by default):
   appendix sign a larger value is farther. The validation harness measures which is right.
 * phi. The appendix uses 0.00689 for red and green and 0.00331 for blue; Table 3 prints 0.00689
   (620 nm), 0.0331 (510 nm) and 0.00639 (440 nm): ``coefficients="table3"``. Both rest on a
-  1/cm value read as 1/m (DESIGN.md section 1); ``"corrected"`` uses the absorption of this
+  1/cm value read as 1/m (docs/design.md section 1); ``"corrected"`` uses the absorption of this
   sea water at 620/510/440 nm (:func:`colorshift.sim.thesis.corrected`: 27.55 C, 34.60 PSU, about
   0.27, 0.035 and 0.007 1/m). Eq. 4.1's 0.14517 "with d in mm" is 1/phi_620 = 145.14 m.
 * The text divides "the R value from the unfiltered image by the R value from the filtered

@@ -5,7 +5,7 @@
 #
 # 1. System packages (only where we are root and apt-get exists): a Python >= 3.11 with venv,
 #    and libLLVM >= 16, which Dr.Jit's LLVM backend needs (Debian 12's default LLVM 14/15
-#    aborts with "Cannot select ... fmaximum"; see DESIGN.md section 4).
+#    aborts with "Cannot select ... fmaximum"; see docs/design.md section 4).
 # 2. The virtual environment and every Python dependency, the project installed editable.
 #
 # Without root it skips step 1 and says what is missing; the package then falls back to the

@@ -1,6 +1,6 @@
 """Maintainer tool: rebuild sim/data/*.csv from the raw published tables.
 
-    python scripts/import_reference_tables.py ../shared/data/optics
+    python scripts/import_reference_tables.py RAW_TABLES_DIR   (the raw published files, with their SOURCES.md)
 
 Users never run this: the CSVs it writes are committed, and the package reads only those. It
 exists so that every number in sim/data can be traced back to its raw file, with the unit
@@ -133,5 +133,5 @@ def main(src: Path) -> None:
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
-        sys.exit("usage: python scripts/import_reference_tables.py PATH/TO/shared/data/optics")
+        sys.exit("usage: python scripts/import_reference_tables.py RAW_TABLES_DIR")
     main(Path(sys.argv[1]))

@@ -1,6 +1,6 @@
 """The analytic model: closed-form images of Lambertian surfaces in non-scattering water.
 
-DESIGN.md section 2 with b = 0. For a pixel that sees a Lambertian point of reflectance rho(l)
+docs/design.md section 2 with b = 0. For a pixel that sees a Lambertian point of reflectance rho(l)
 at range r (m) and depth z (m below the surface), with surface normal N::
 
     L(l)  = rho(l) / pi * [E_sun(l) + E_sky(l)] * exp(-c(l) r)

@@ -1,7 +1,7 @@
 """Finding an LLVM >= 16 runtime for Dr.Jit's LLVM (CPU) backend.
 
 Dr.Jit 1.5's LLVM backend needs libLLVM >= 16 on x86-64; with Debian 12's default LLVM 14 or 15
-it aborts the whole process with ``LLVM ERROR: Cannot select ... fmaximum`` (DESIGN.md section 4),
+it aborts the whole process with ``LLVM ERROR: Cannot select ... fmaximum`` (docs/design.md section 4),
 which no ``try`` can catch. So before Dr.Jit is imported we look for a suitable library and point
 ``DRJIT_LIBLLVM_PATH`` at it. When none exists, :func:`status` says so and the renderer falls back
 to the scalar variant instead of ever starting the LLVM backend.

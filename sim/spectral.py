@@ -1,7 +1,7 @@
 """The wavelength range and grid the simulator works on.
 
 Mitsuba's spectral variants sample wavelengths over 360-830 nm, so every medium spectrum must
-have real values there (DESIGN.md section 4: zero extinction at a sampled wavelength makes
+have real values there (docs/design.md section 4: zero extinction at a sampled wavelength makes
 volpath return NaN). Everything in ``sim`` is defined on this range and refuses wavelengths
 outside it.
 """

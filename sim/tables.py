@@ -40,7 +40,7 @@ class Table:
 @lru_cache(maxsize=None)
 def load(name: str) -> Table:
     """Load ``sim/data/<name>.csv``."""
-    text = resources.files("sim").joinpath("data", f"{name}.csv").read_text()
+    text = resources.files("colorshift.sim").joinpath("data", f"{name}.csv").read_text()
     meta: dict[str, str] = {}
     body = []
     for line in text.splitlines():

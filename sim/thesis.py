@@ -4,7 +4,7 @@ J. A. Jones, 'A new technique for robot vision in autonomous underwater vehicles
 shift in underwater imaging', M.S. thesis, Naval Postgraduate School, Monterey (2017), eq. 2.2-2.3,
 Table 3 and the MATLAB appendix. Water: 27.55 C, 34.60 PSU (thesis Table 2, averages).
 
-What the printed numbers are, and what is wrong with them (DESIGN.md section 1):
+What the printed numbers are, and what is wrong with them (docs/design.md section 1):
 
 * Table 3's alpha column is Pope & Fry (1997) read from a table in **1/cm** and printed as 1/m
   for 620 nm (2.755e-3; the true value is 0.2755 1/m, so red's 1/e length is 3.6 m, not 360 m).

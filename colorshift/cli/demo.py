@@ -12,7 +12,8 @@ MAIN_CASE = "depth-8.3m_range-2.0m"
 
 @click.command()
 @click.option("--out", "out_dir", default="out/demo", show_default=True, type=click.Path(file_okay=False),
-              help="Folder for everything the demo writes (replaced if it exists).")
+              help="Folder for everything the demo writes. It is built under a temporary name beside it and "
+                   "replaces an earlier demo's folder only when complete.")
 @click.option("--quick", is_flag=True, help="Small images and few samples (about 20 s): a smoke run.")
 def demo(out_dir, quick):
     """Render the thesis case 8.3 m deep / 2.0 m range, run every estimator on it, render the
@@ -23,48 +24,45 @@ def demo(out_dir, quick):
     thesis/<case>/ (the five thesis renders), validation/ (results.csv, dmax.csv, report.html).
     Prints the report's path at the end.
     """
-    import shutil
-
+    from colorshift import scenes_dir
+    from colorshift.cli.estimate import estimate
+    from colorshift.estimator import METHODS
+    from colorshift.files import atomic_folder
     from colorshift.sim.render.output import write_render
     from colorshift.sim.render.render import render
     from colorshift.sim.scene.resolve import resolve
     from colorshift.sim.scene.spec import load_scene
-
-    from colorshift import scenes_dir
-    from colorshift.validation.sweeps.sweep import load_spec, run_sweep
     from colorshift.validation.cases.thesis import table
-    from colorshift.cli.estimate import estimate
+    from colorshift.validation.sweeps import load_spec, run_sweep
 
     t0 = time.perf_counter()
-    out = Path(out_dir)
-    if out.exists():
-        shutil.rmtree(out)
-    out.mkdir(parents=True)
+    final = Path(out_dir)
     thesis_dir = scenes_dir() / "thesis"
     small = ["camera.width=96", "camera.height=54", "render.spp=8"] if quick else []
 
     def step(msg):
         click.echo(f"[{time.perf_counter() - t0:6.1f} s] {msg}")
 
-    step(f"rendering the thesis case {MAIN_CASE}")
-    res = render(resolve(load_scene(thesis_dir / f"{MAIN_CASE}.toml", small)), progress=True)
-    write_render(res, out / "render")
-    pair = out / "render"
-    ext = "jpg" if (pair / "unfiltered.jpg").exists() else "png"
-    for method in ("thesis", "beer-lambert", "absolute"):
-        step(f"estimating with {method}")
-        args = ["--unfiltered", str(pair / f"unfiltered.{ext}"), "--filtered", str(pair / f"filtered.{ext}"),
-                "--method", method, "--meta", str(pair / "meta.json"), "--out", str(out / f"estimate-{method}"),
-                "--quiet"]
-        estimate.main(args=args, standalone_mode=False)
-    step("rendering the five thesis cases")
-    for scene in sorted(thesis_dir.glob("*.toml")):
-        over = small or ["camera.width=480", "camera.height=270"]
-        write_render(render(resolve(load_scene(scene, over)), progress=False), out / "thesis" / scene.stem)
-    step("validating the five cases against ground truth (scenes/sweeps/thesis.toml)")
-    quick_sweep = ["case.width=96", "case.height=54", "render.spp=8"] if quick else []
-    spec = load_spec(scenes_dir() / "sweeps" / "thesis.toml", quick_sweep)
-    result = run_sweep(spec, out / "validation", quiet=True)
-    click.echo(table(list(result.rows)))
-    step("done")
-    click.echo(f"report: {result.report_html}")
+    with atomic_folder(final, overwrite=True) as out:
+        step(f"rendering the thesis case {MAIN_CASE}")
+        res = render(resolve(load_scene(thesis_dir / f"{MAIN_CASE}.toml", small)), progress=True)
+        write_render(res, out / "render")
+        pair = out / "render"
+        ext = "jpg" if (pair / "unfiltered.jpg").exists() else "png"
+        for method in METHODS:
+            step(f"estimating with {method}")
+            args = ["--unfiltered", str(pair / f"unfiltered.{ext}"), "--filtered", str(pair / f"filtered.{ext}"),
+                    "--method", method, "--meta", str(pair / "meta.json"), "--out", str(out / f"estimate-{method}"),
+                    "--quiet"]
+            estimate.main(args=args, standalone_mode=False)
+        step("rendering the five thesis cases")
+        for scene in sorted(thesis_dir.glob("*.toml")):
+            over = small or ["camera.width=480", "camera.height=270"]
+            write_render(render(resolve(load_scene(scene, over)), progress=False), out / "thesis" / scene.stem)
+        step("validating the five cases against ground truth (scenes/sweeps/thesis.toml)")
+        quick_sweep = ["case.width=96", "case.height=54", "render.spp=8"] if quick else []
+        spec = load_spec(scenes_dir() / "sweeps" / "thesis.toml", quick_sweep)
+        result = run_sweep(spec, out / "validation", quiet=True)
+        click.echo(table(list(result.rows)))
+        step("done")
+    click.echo(f"report: {final / result.report_html.relative_to(out)}")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from colorshift.errors import InputError, check_range
+from colorshift.errors import InputError, check_range, suggest
 from colorshift.sim.spectral import GRID_NM
 from colorshift.sim.camera.sensitivities import read_rgb_csv
 
@@ -74,10 +74,7 @@ def lens_filter(name: str) -> Filter:
         t = np.interp(GRID_NM, wl, values[:, 0], left=np.nan, right=np.nan)
         t.setflags(write=False)
         return Filter(path.stem, t, f"user CSV {path}")
-    import difflib
-    close = difflib.get_close_matches(str(name), FILTERS, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise InputError(f"unknown filter {name!r}{hint}; choose one of: {', '.join(FILTERS)}, "
+    raise InputError(f"unknown filter {name!r}{suggest(name, FILTERS)}; choose one of: {', '.join(FILTERS)}, "
                      "or a CSV file with columns wavelength_nm,transmittance")
 
 

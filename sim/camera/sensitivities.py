@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from colorshift.errors import InputError
+from colorshift.errors import InputError, suggest
 from colorshift.sim.spectral import GRID_NM, WAVELENGTH_MAX_NM, WAVELENGTH_MIN_NM
 
 CAMERAS = ("Nikon 5100 (NPL)", "Sigma SDMerill (NPL)")
@@ -92,8 +92,5 @@ def camera(name: str = DEFAULT_CAMERA) -> Camera:
         if np.any(peak <= 0):
             raise InputError(f"camera sensitivity file {path}: every channel needs a value > 0")
         return Camera(path.stem, _on_grid(wl, values / peak), f"user CSV {path}")
-    import difflib
-    close = difflib.get_close_matches(str(name), CAMERAS, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise InputError(f"unknown camera {name!r}{hint}; choose one of: {', '.join(CAMERAS)}, "
+    raise InputError(f"unknown camera {name!r}{suggest(name, CAMERAS)}; choose one of: {', '.join(CAMERAS)}, "
                      "or a CSV file with columns wavelength_nm,red,green,blue")

@@ -5,7 +5,7 @@
 * Camera: a pinhole ``perspective`` sensor at the camera pose; ``hdrfilm`` with a box filter,
   one luminance channel (unused) plus the integrator's AOVs.
 * ``beer-lambert``: nothing else. The water, sun and sky live in the integrator's tables.
-* ``volpath``/``volpathmis`` (DESIGN.md section 4): the water is a ``homogeneous`` medium with
+* ``volpath``/``volpathmis`` (docs/design.md section 4): the water is a ``homogeneous`` medium with
   sigma_t = c(l) and albedo = b(l)/c(l) over 360-830 nm and a tabulated phase function, inside
   a large box with a ``null`` BSDF whose top face is the flat surface z = 0; the camera sits in
   it. The sun is a ``directional`` emitter along the *refracted* direction with the refracted

@@ -21,7 +21,7 @@ Temperature and salinity (Roettgers, McKee & Utschig 2014, DOI 10.1364/OE.22.025
 
 with Psi_T in 1/(m K), Psi_S in 1/m per g/L of sea salt and C_S the sea-salt concentration in
 g/L (:func:`colorshift.sim.water.seawater_density.sea_salt_g_per_l`). The reference temperature is that of
-the base table, 22 C: the thesis's eq. 2.2 omitted it (DESIGN.md section 1). Roettgers' Psi_S
+the base table, 22 C: the thesis's eq. 2.2 omitted it (docs/design.md section 1). Roettgers' Psi_S
 starts at 400 nm; below it Psi_S = 0, as in WOPP v3 (R. Roettgers et al., 'The Water Optical
 Properties Processor (WOPP)', ATBD, HZG 2016), which tabulates zero there.
 """

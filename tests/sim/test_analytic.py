@@ -1,4 +1,4 @@
-"""Identities of the analytic model (DESIGN.md section 2, b = 0)."""
+"""Identities of the analytic model (docs/design.md section 2, b = 0)."""
 
 from dataclasses import replace
 

@@ -111,7 +111,7 @@ def test_kill_9_mid_run_then_the_same_command_resumes_to_the_same_dataset(refere
     import psutil
 
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "validation", "dataset", "generate", str(SMOKE), "--out", str(out),
+    cmd = [sys.executable, "-m", "colorshift", "dataset", "generate", str(SMOKE), "--out", str(out),
            "--workers", "1", "--quiet"]
     log = tmp_path / "killed.log"
     with log.open("wb") as sink:

@@ -70,7 +70,7 @@ def init_process(threads: int, parent_pid: int | None = None) -> None:
         return
     from colorshift.sim import llvm
 
-    llvm.configure()                        # before Dr.Jit is imported (DESIGN.md section 4)
+    llvm.configure()                        # before Dr.Jit is imported (docs/design.md section 4)
     import drjit as dr
 
     dr.set_thread_count(int(threads))

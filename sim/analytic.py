@@ -31,6 +31,7 @@ import numpy as np
 from colorshift.sim import path_tables
 from colorshift.sim.camera.response import ImageResponses
 from colorshift.errors import InputError, check_choice
+from colorshift.radiometry import azimuthal_cosine_integral  # noqa: F401 (shared with the estimators)
 from colorshift.sim.light.illumination import Illumination
 from colorshift.sim.spectral import GRID_NM
 from colorshift.sim.water.body import WaterBody
@@ -65,20 +66,6 @@ class PixelGeometry:
             raise InputError("range_m must be finite and >= 0 m at valid pixels")
         if np.any(~np.isfinite(z)) or np.any(z < 0):
             raise InputError("depth_m must be finite and >= 0 m (below the surface) at valid pixels")
-
-
-def azimuthal_cosine_integral(tilt_rad, theta_rad):
-    """A(t, theta) = integral over azimuth of max(0, N . w) for a normal N at tilt t from the
-    zenith and directions w at theta from the zenith (closed form; shape (..., n_theta))."""
-    t = np.asarray(tilt_rad, dtype=float)[..., None]
-    th = np.asarray(theta_rad, dtype=float)
-    a = np.cos(t) * np.cos(th)
-    b = np.sin(t) * np.sin(th)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        phi0 = np.arccos(np.clip(-a / np.where(b > 0, b, 1.0), -1.0, 1.0))
-    partial = 2.0 * (a * phi0 + b * np.sin(phi0))
-    full = 2.0 * np.pi * np.clip(a, 0.0, None)
-    return np.where(b <= 1e-12, full, np.where(a >= b, 2 * np.pi * a, np.where(a <= -b, 0.0, partial)))
 
 
 def _lookup_rows(table: np.ndarray, material: np.ndarray, paths: np.ndarray) -> np.ndarray:

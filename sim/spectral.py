@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from colorshift.errors import InputError
+from colorshift.radiometry import trapezoid_weights  # noqa: F401 (shared with the estimators)
 
 WAVELENGTH_MIN_NM = 360.0
 WAVELENGTH_MAX_NM = 830.0
@@ -44,13 +45,3 @@ def parse_wavelength_list(text: str) -> np.ndarray:
     if not values:
         raise InputError("give at least one wavelength, e.g. --wavelengths 440,510,620")
     return as_wavelengths_nm(values)
-
-
-def trapezoid_weights(wavelength_nm: np.ndarray) -> np.ndarray:
-    """Weights w such that ``sum(w * f)`` is the trapezoidal integral of f over the grid (nm)."""
-    wl = np.asarray(wavelength_nm, dtype=float)
-    w = np.zeros_like(wl)
-    d = np.diff(wl)
-    w[:-1] += d / 2
-    w[1:] += d / 2
-    return w

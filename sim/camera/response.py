@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from colorshift.errors import InputError
-from colorshift.sim.spectral import GRID_NM, trapezoid_weights
+from colorshift.radiometry import image_weights
+from colorshift.sim.spectral import GRID_NM
 from colorshift.sim.camera.filters import Filter, lens_filter
 from colorshift.sim.camera.sensitivities import CHANNELS, Camera
 
@@ -47,7 +48,6 @@ def image_responses(camera: Camera, filters) -> ImageResponses:
         if flt.name in [r.name for r in resolved]:
             raise InputError(f"filter {flt.name!r} is listed twice")
         resolved.append(flt)
-    dl = trapezoid_weights(GRID_NM)
     weights = np.empty((len(resolved), 3, len(GRID_NM)))
     sensing = np.any(camera.sensitivity > 0, axis=1)
     for i, flt in enumerate(resolved):
@@ -57,6 +57,6 @@ def image_responses(camera: Camera, filters) -> ImageResponses:
             raise InputError(f"filter {flt.name!r} does not cover the camera's band "
                              f"{band.min():g}-{band.max():g} nm")
         t = np.nan_to_num(t, nan=0.0)
-        weights[i] = (camera.sensitivity * t[:, None]).T * dl[None, :]
+        weights[i] = image_weights(camera.sensitivity.T, t, GRID_NM)[0]
     weights.setflags(write=False)
     return ImageResponses(tuple(f.name for f in resolved), weights)

@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from colorshift.sim import imageio
+from colorshift import imageio
 from colorshift.sim.camera.isp import process_pair
 from colorshift.errors import InputError
 from colorshift.sim.render.render import RenderResult

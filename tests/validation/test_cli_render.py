@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from colorshift.sim import imageio
+from colorshift import imageio
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from colorshift.sim import imageio
+from colorshift import imageio
 from colorshift.errors import InputError
 
 pytestmark = pytest.mark.slow

@@ -83,7 +83,7 @@ class Dataset:
             yield self[i]
 
     def __getitem__(self, index: int) -> Sample:
-        from colorshift.sim import imageio
+        from colorshift import imageio
 
         if not -len(self.rows) <= index < len(self.rows):
             raise IndexError(f"sample {index} of a dataset of {len(self.rows)}")

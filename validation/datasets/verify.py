@@ -159,7 +159,7 @@ def _read_json(p: Path, where: str, problems: list):
 
 
 def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: list) -> None:
-    from colorshift.sim import imageio
+    from colorshift import imageio
 
     h, w = int(row["height"]), int(row["width"])
     meta = _read_json(folder / "meta.json", f"{rel}/meta.json", problems) if (folder / "meta.json").is_file() else None

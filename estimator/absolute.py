@@ -4,7 +4,7 @@ Two ways, both returning maps ``range_m`` (metres from the camera along each pix
 ``range_sigma_m`` (standard error from the noise model):
 
 ``mode="physics"`` (default). The camera's depth z_c (a pressure sensor), its pose and field of
-view, the water's IOPs, the camera's sensitivities and the filter are known (meta). For the
+view, the water's IOPs, the camera's sensitivities and the filter are known (the prior). For the
 pixel whose unit ray is d, a point at range r lies at depth z = z_c - r d_z; the sun's light
 reaching it crossed P_s = z sec(theta_w) + r of water, the sky's at angle theta_q
 P_q = z sec(theta_q) + r (:mod:`colorshift.estimator.attenuation`). The six measured values (three channels
@@ -22,7 +22,7 @@ to the optical axis unless ``normal`` says otherwise (it sets the sun/sky balanc
 recommendation, chapter V). The beer-lambert path map is shifted by the constant that makes the
 anchor pixel's range right (an unknown exposure ratio shifts all log ratios by one constant,
 and to first order the paths too) and converted to range with the camera geometry; without
-camera geometry in meta, range differences are taken equal to path differences (level camera,
+camera geometry in the prior, range differences are taken equal to path differences (level camera,
 objects near its depth). :func:`anchor_map` anchors any relative map, e.g. the thesis's.
 """
 
@@ -33,8 +33,9 @@ import numpy as np
 from colorshift.errors import InputError, check_choice
 
 from colorshift.estimator import beer_lambert as bl
-from colorshift.estimator.geometry import camera_from_meta, path_from_range, range_from_path
+from colorshift.estimator.geometry import camera_from_prior, path_from_range, range_from_path
 from colorshift.estimator.inputs import CHANNELS, OK, REASONS, check_pair
+from colorshift.estimator.prior import require as require_prior
 from colorshift.estimator.result import EstimateResult
 
 MODES = ("physics", "anchor")
@@ -85,21 +86,21 @@ def _interp2(table, dz_nodes, r_nodes, dz, r):
     return np.where(inside, v, np.nan), np.where(inside, dv, np.nan)
 
 
-def _physics(u, f, *, meta, min_snr, iterations, range_max_m, range_step_m, normal,
+def _physics(u, f, *, prior, min_snr, iterations, range_max_m, range_step_m, normal,
              model_options):
-    s = bl.setup(u, meta=meta, method="absolute", normal=normal, **model_options)
+    s = bl.setup(u, prior=prior, method="absolute", normal=normal, **model_options)
     for cal, img, name in zip(s.calibration, (u, f), ("unfiltered", "filtered")):
         cal.check_values(img, name=name)
     for cal, name in zip(s.calibration, ("unfiltered", "filtered")):
         if not cal.exposure_known:
-            raise InputError(f"method 'absolute' needs the {name} image's exposure: "
-                             f"meta['images'][{name!r}]['exposure_scale'] is missing (or give "
+            raise InputError(f"method 'absolute' needs the {name} image's exposure: the "
+                             f"prior's exposure_scales[{name == 'filtered':d}] is unknown (or give "
                              "exposure_scales=(u, f), or radiance input)")
-    cam = camera_from_meta(meta, method="absolute", shape=u.shape)
+    cam = camera_from_prior(prior, method="absolute", shape=u.shape)
     rays = cam.rays()
     dz_pix = rays[..., 2]
     # pilot: the beer-lambert path, as range; it also bounds the range grid
-    pilot = bl.estimate(u, f, meta=meta, min_snr=min_snr, normal=normal, **model_options)
+    pilot = bl.estimate(u, f, prior=prior, min_snr=min_snr, normal=normal, **model_options)
     r_pilot = range_from_path(cam, pilot.maps["path_m"], s.tables.sun_water_angle_rad, rays)
     fin = r_pilot[np.isfinite(r_pilot) & (r_pilot > 0)]
     grid_max = min(range_max_m, (1.5 * float(fin.max()) + 2.0) if fin.size else range_max_m)
@@ -203,20 +204,20 @@ def anchor_map(values, valid, *, anchor, sense: int = 1, scale_m_per_unit: float
     return np.where(ok, rng + int(sense) * float(scale_m_per_unit) * (v - va), np.nan)
 
 
-def _anchor(u, f, *, meta, anchor, radius_px, min_snr, model_options):
+def _anchor(u, f, *, prior, anchor, radius_px, min_snr, model_options):
     row, col, rng = _check_anchor(anchor)
-    base = bl.estimate(u, f, meta=meta, min_snr=min_snr, **model_options)
+    base = bl.estimate(u, f, prior=prior, min_snr=min_snr, **model_options)
     path = base.maps["path_m"]
     valid = base.valid.copy()
     p_a = _anchor_value(path, valid & np.isfinite(path), row, col, int(radius_px))
     sigma_p = base.maps["path_sigma_m"]
     notes = list(base.notes)
     try:
-        cam = camera_from_meta(meta, method="absolute", shape=u.shape)
+        cam = camera_from_prior(prior, method="absolute", shape=u.shape)
     except InputError:
         cam = None
     if cam is not None:
-        s = bl.setup(u, meta=meta, method="absolute", **model_options)
+        s = bl.setup(u, prior=prior, method="absolute", **model_options)
         rays = cam.rays()
         theta_w = s.tables.sun_water_angle_rad
         target_p = float(path_from_range(cam, np.array(rng), theta_w, rays[row, col][None, :])[0])
@@ -228,7 +229,7 @@ def _anchor(u, f, *, meta, anchor, radius_px, min_snr, model_options):
     else:
         r = rng + (path - p_a)
         sigma = sigma_p
-        notes.append("no camera geometry in meta: range differences taken equal to path "
+        notes.append("no camera geometry in the prior: range differences taken equal to path "
                      "differences (level camera, objects near its depth)")
     sig_a = _anchor_value(sigma, valid & np.isfinite(sigma), row, col, int(radius_px))
     sigma = np.hypot(sigma, sig_a)
@@ -243,20 +244,22 @@ def _anchor(u, f, *, meta, anchor, radius_px, min_snr, model_options):
                           tuple(notes), info, base.extras)
 
 
-def estimate(unfiltered, filtered, *, meta=None, mode: str = "physics", anchor=None,
+def estimate(unfiltered, filtered, *, prior=None, mode: str = "physics", anchor=None,
              anchor_radius_px: int = 2, min_snr: float = 3.0, iterations: int = 6,
              range_max_m: float = 30.0, range_step_m: float = 0.02, normal="auto",
              crop: bool = False, **model_options) -> EstimateResult:
-    """Absolute range maps (see the module docstring). ``mode``: ``"physics"`` (needs meta:
-    camera depth, pose and field of view, water, sun, sensitivities, filter, both exposures) or
+    """Absolute range maps (see the module docstring). ``prior``: the
+    :class:`~colorshift.estimator.prior.OpticsPrior` (required). ``mode``: ``"physics"`` (the
+    prior must know the camera depth, pose and field of view and both exposures) or
     ``"anchor"`` (needs ``anchor=(row, col, range_m)``). Other options as
     :func:`colorshift.estimator.beer_lambert.estimate`."""
+    prior = require_prior(prior, method="absolute")
     check_choice(mode, MODES, name="absolute mode")
     u, f = check_pair(unfiltered, filtered, crop=crop)
     if mode == "anchor":
         if anchor is None:
             raise InputError("mode 'anchor' needs anchor=(row, col, range_m): one known range")
-        return _anchor(u, f, meta=meta, anchor=anchor, radius_px=anchor_radius_px,
+        return _anchor(u, f, prior=prior, anchor=anchor, radius_px=anchor_radius_px,
                        min_snr=min_snr, model_options=dict(model_options, normal=normal))
     if anchor is not None:
         raise InputError("anchor is only used with mode='anchor'")
@@ -268,6 +271,6 @@ def estimate(unfiltered, filtered, *, meta=None, mode: str = "physics", anchor=N
             raise InputError(f"{name} must be a number, not {v!r}") from None
         if not (lo <= x <= hi):
             raise InputError(f"{name} = {v!r} is outside {lo:g} to {hi:g}")
-    return _physics(u, f, meta=meta, min_snr=float(min_snr), iterations=int(iterations),
+    return _physics(u, f, prior=prior, min_snr=float(min_snr), iterations=int(iterations),
                     range_max_m=float(range_max_m), range_step_m=float(range_step_m),
                     normal=normal, model_options=model_options)

@@ -6,13 +6,16 @@ through Snell's window, the unfiltered (i = 0) and filtered (i = 1) values are::
 
     V_ik = sum_l W_ik(l) rho/pi [ cos_s E_w(l) e^{-c(l) P_s} + sum_q A_q L_q(l) e^{-c(l) P_q} ]
 
-where W_ik are the image weights (sensitivity x filter x dl, :mod:`colorshift.sim.camera.response`),
-c = a + b the beam attenuation (or a alone, ``attenuation="absorption"``), E_w the refracted
-beam's irradiance, cos_s the cosine between the surface normal and the sun, L_q the sky radiance
-seen through the window at angle theta_q and A_q its quadrature weight for the surface's tilt
-(as :mod:`colorshift.sim.analytic`), and P_s, P_q the total paths surface -> point -> camera of the sun's
+where W_ik are the image weights (sensitivity x filter x dl, :func:`colorshift.radiometry.image_weights`,
+as the simulator's), c = a + b the beam attenuation (or a alone, ``attenuation="absorption"``),
+E_w the refracted beam's irradiance, cos_s the cosine between the surface normal and the sun,
+L_q the sky radiance seen through the window at angle theta_q and A_q its quadrature weight for
+the surface's tilt (the same closed form as the simulator's analytic model), and P_s, P_q the total paths surface -> point -> camera of the sun's
 and the sky's light. With the point at depth z and range r, P_s = z sec(theta_w) + r and
 P_q = z sec(theta_q) + r.
+
+Every one of these spectra and angles comes from the :class:`~colorshift.estimator.prior.OpticsPrior`
+the caller gives: the model is as right as the prior is.
 
 The effective (wide-band) attenuation of channel k is then a function of path, not a constant
 (Akkaynak & Treibitz, 'A revised underwater image formation model', CVPR 2018, 6723-6732,
@@ -27,7 +30,7 @@ from g_k when it is constant across the band (grey within a channel); a coloured
 it, which is the model's main approximation.
 
 :func:`spectral_tables` computes the sun and sky integrals once on a 1 cm grid of path (exact
-1 nm quadrature, like :mod:`colorshift.sim.path_tables`); :func:`path_model` builds g_k(P), its slope and
+quadrature on the prior's wavelength grid); :func:`path_model` builds g_k(P), its slope and
 the wide-band attenuations for one orientation, and inverts g_k on its monotone branch.
 """
 
@@ -39,10 +42,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from colorshift.sim.analytic import azimuthal_cosine_integral
 from colorshift.errors import InputError, check_choice
+from colorshift.radiometry import azimuthal_cosine_integral, image_weights
 
 from colorshift.estimator.inputs import CHANNELS
+from colorshift.estimator.prior import OpticsPrior
 
 PATH_MIN_M = -5.0          # negative paths: the model continued, for offsets of relative input
 PATH_MAX_M = 100.0
@@ -65,7 +69,7 @@ class SpectralTables:
     to_sun: np.ndarray              # unit vector towards the refracted sun (z up)
     sun_water_angle_rad: float
     sky_theta_rad: np.ndarray       # window quadrature nodes, from the zenith
-    sky_weights: np.ndarray         # their weights (w sin(theta) T n^2 of colorshift.sim.analytic)
+    sky_weights: np.ndarray         # their weights (w sin(theta) T n^2)
     has_sun: bool
     has_sky: bool
     description: dict
@@ -101,63 +105,47 @@ def _digest(arr) -> str:
     return hashlib.sha1(np.ascontiguousarray(arr, dtype=float).tobytes()).hexdigest()
 
 
-def _key(obj) -> str:
-    return hashlib.sha1(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
-
-
 _TABLE_CACHE: dict = {}
 
 
-def spectral_tables(*, camera, lens_filter, water, illumination, reflectance=None,
-                    attenuation: str = "beam", path_max_m: float = PATH_MAX_M,
-                    step_m: float = PATH_STEP_M) -> SpectralTables:
-    """Tables for one camera (:class:`colorshift.sim.camera.sensitivities.Camera`), lens filter
-    (:class:`colorshift.sim.camera.filters.Filter`), water (:class:`colorshift.sim.water.body.WaterBody`) and
-    daylight (:class:`colorshift.sim.light.illumination.Illumination`). ``reflectance``: optional spectrum
-    on :data:`colorshift.sim.spectral.GRID_NM` (default grey). Cached on their contents."""
-    from colorshift.sim.analytic import sky_quadrature
-    from colorshift.sim.camera.response import image_responses
-    from colorshift.sim.spectral import GRID_NM
-
+def spectral_tables(prior: OpticsPrior, *, reflectance=None, attenuation: str = "beam",
+                    path_max_m: float = PATH_MAX_M, step_m: float = PATH_STEP_M) -> SpectralTables:
+    """Tables for the camera, filter, water and daylight of ``prior``
+    (:class:`~colorshift.estimator.prior.OpticsPrior`). ``reflectance``: optional spectrum on the
+    prior's wavelength grid (default grey). Cached on their contents."""
     check_choice(attenuation, ATTENUATIONS, name="attenuation")
-    if lens_filter.name == "none":
-        raise InputError("the filtered image needs a real filter, not 'none': meta['filters'][0]")
-    resp = image_responses(camera, [lens_filter])
-    rho = (np.ones(len(GRID_NM)) if reflectance is None
-           else np.asarray(reflectance, dtype=float))
-    if rho.shape != (len(GRID_NM),) or np.any(~np.isfinite(rho)) or np.any(rho < 0):
-        raise InputError(f"reflectance must be {len(GRID_NM)} values >= 0 on 360-830 nm (1 nm)")
-    c = water.absorption_per_m if attenuation == "absorption" else water.attenuation_per_m
-    key = _key({"w": _digest(resp.weights), "c": _digest(c), "rho": _digest(rho),
-                "sun": _digest(illumination.sun_underwater_irradiance_w_m2_nm),
-                "sky": _digest(illumination.sky_radiance_w_m2_sr_nm),
-                "angles": [illumination.sun_zenith_deg, illumination.sun_azimuth_deg,
-                           illumination.refractive_index],
-                "grid": [path_max_m, step_m]})
+    if not isinstance(prior, OpticsPrior):
+        raise InputError(f"spectral_tables needs an OpticsPrior, not {type(prior).__name__}")
+    if np.array_equal(prior.transmittance[0], prior.transmittance[1]):
+        raise InputError("the prior's two transmittances are equal: the filtered image needs a "
+                         "real filter (transmittance[1]), not 'none'")
+    grid = prior.wavelength_nm
+    rho = (np.ones(len(grid)) if reflectance is None else np.asarray(reflectance, dtype=float))
+    if rho.shape != (len(grid),) or np.any(~np.isfinite(rho)) or np.any(rho < 0):
+        raise InputError(f"reflectance must be {len(grid)} values >= 0 on the prior's grid "
+                         f"({grid[0]:g}-{grid[-1]:g} nm)")
+    key = json.dumps([prior.digest, attenuation, _digest(rho), path_max_m, step_m])
     hit = _TABLE_CACHE.get(key)
     if hit is not None:
         return hit
+    c = prior.absorption_per_m if attenuation == "absorption" else prior.attenuation_per_m
     n = int(round((path_max_m - PATH_MIN_M) / step_m)) + 1
     path = PATH_MIN_M + step_m * np.arange(n)
-    w = resp.weights                                          # (2, 3, n_l)
+    w = image_weights(prior.sensitivity, prior.transmittance, grid)     # (2, 3, n_l)
     used = np.any(w.reshape(-1, w.shape[-1]) > 0, axis=0)
     wu = w[..., used].reshape(6, -1)
     decay = np.exp(-np.outer(np.asarray(c)[used], path))      # (n_l, n_P)
-    e_w = illumination.sun_underwater_irradiance_w_m2_nm[used]
-    l_sky = np.asarray(illumination.sky_radiance_w_m2_sr_nm)[used]
+    e_w = prior.sun_irradiance_w_m2_nm[used]
+    l_sky = prior.sky_radiance_w_m2_sr_nm[used]
     sun = ((wu * (rho[used] * e_w / np.pi)) @ decay).reshape(2, 3, n)
     sky = ((wu * (rho[used] * l_sky / np.pi)) @ decay).reshape(2, 3, n)
-    theta_q, w_q = sky_quadrature(illumination)
     for arr in (path, sun, sky):
         arr.setflags(write=False)
-    desc = {"camera": camera.name, "filter": lens_filter.name, "water": water.water_type,
-            "temperature_c": water.temperature_c, "salinity_psu": water.salinity_psu,
-            "attenuation": attenuation, "sun_zenith_deg": illumination.sun_zenith_deg,
-            "sun_azimuth_deg": illumination.sun_azimuth_deg,
-            "reflectance": "grey" if reflectance is None else "given"}
-    tables = SpectralTables(path, sun, sky, -np.asarray(illumination.sun_travel_direction),
-                            float(illumination.sun_water_angle_rad), np.asarray(theta_q),
-                            np.asarray(w_q), illumination.has_sun, illumination.has_sky, desc)
+    desc = dict(prior.description, attenuation=attenuation,
+                reflectance="grey" if reflectance is None else "given")
+    tables = SpectralTables(path, sun, sky, prior.sun_direction, prior.sun_water_angle_rad,
+                            prior.sky_theta_rad, prior.sky_weights, prior.has_sun, prior.has_sky,
+                            desc)
     if len(_TABLE_CACHE) > 16:
         _TABLE_CACHE.clear()
     _TABLE_CACHE[key] = tables
@@ -253,7 +241,7 @@ def path_model(tables: SpectralTables, *, normal=(0.0, 0.0, 1.0), depth_hint_m: 
         v = v + np.einsum("ikqn,q->ikn", shifted, a_q)
     if not np.any(v > 0):
         raise InputError("no light reaches this surface: the sun is behind it and there is no "
-                         "sky; check meta['sun'] and meta['sky']")
+                         "sky; check the prior's sun_irradiance_w_m2_nm and sky_radiance_w_m2_sr_nm")
     u, f = v[0], v[1]
     with np.errstate(divide="ignore", invalid="ignore"):
         g = np.log(u / f)

@@ -4,11 +4,12 @@ The thesis's idea, kept: in each colour channel the ratio of the unfiltered to t
 value depends on how much water the light crossed. What changes:
 
 1. Pixel values are linearised (sRGB decoded, or linear/RAW input taken as is) and the
-   exposure scale and white-balance gains of each image are divided out when the metadata
+   exposure scale and white-balance gains of each image are divided out when the prior
    gives them (:class:`colorshift.estimator.inputs.Calibration`). Without them the log ratio has an unknown
    offset and the result is relative.
-2. The ratio's dependence on path comes from the spectral model of this camera, this filter,
-   this water and this daylight (:mod:`colorshift.estimator.attenuation`): per channel,
+2. The ratio's dependence on path comes from the spectral model of the camera, filter, water
+   and daylight that the prior describes (:mod:`colorshift.estimator.prior`,
+   :mod:`colorshift.estimator.attenuation`): per channel,
    g_k(P) = ln(U_k/F_k) for a grey surface, whose slope is the difference of two wide-band
    effective attenuations (Akkaynak & Treibitz, CVPR 2018, DOI 10.1109/CVPR.2018.00703). A
    single wavelength's coefficient (the thesis's phi) would predict no dependence at all.
@@ -48,8 +49,10 @@ from colorshift.errors import InputError, check_choice
 
 from colorshift.estimator import _kernels
 from colorshift.estimator import attenuation as att
-from colorshift.estimator.inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO, Calibration, given_buffer,
-                     check_pair, combine_status)
+from colorshift.estimator.inputs import (BELOW_NOISE_FLOOR, CHANNELS, OK, OUTSIDE_MODEL, REASONS, ZERO,
+                                        Calibration, calibrations, check_pair, combine_status,
+                                        given_buffer)
+from colorshift.estimator.prior import require as require_prior
 from colorshift.estimator.result import EstimateResult
 
 MAP_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
@@ -57,7 +60,7 @@ NORMALS = ("auto", "camera-axis", "up")
 
 
 # ---------------------------------------------------------------------------------------------
-# Setting up the model from meta and options
+# Setting up the model from the prior and options
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,24 +75,20 @@ class Setup:
     notes: tuple[str, ...]
 
 
-def _resolve_normal(normal, meta, *, method: str):
-    from colorshift.estimator.geometry import camera_from_meta
+def _resolve_normal(normal, prior, *, method: str):
+    from colorshift import pinhole
 
     if isinstance(normal, str):
         check_choice(normal, NORMALS, name="surface normal")
         if normal == "up":
             return np.array([0.0, 0.0, 1.0]), "surfaces assumed horizontal (facing up)"
-        cam_meta = (meta or {}).get("camera") if isinstance(meta, dict) else None
-        if normal == "auto" and not (cam_meta and cam_meta.get("pitch_deg") is not None):
-            return np.array([0.0, -1.0, 0.0]), ("no camera pose in meta: surfaces assumed "
+        if normal == "auto" and prior.pitch_deg is None:
+            return np.array([0.0, -1.0, 0.0]), ("no camera pose in the prior: surfaces assumed "
                                                 "vertical, facing a camera that looks along +y")
-        from colorshift.estimator.geometry import Camera
-        pitch = float(cam_meta.get("pitch_deg", 0.0)) if cam_meta else 0.0
-        azim = float(cam_meta.get("azimuth_deg", 0.0) or 0.0) if cam_meta else 0.0
-        if normal == "camera-axis" and cam_meta is None:
-            camera_from_meta(meta, method=method)   # raises naming the missing key
-        fwd = Camera(depth_m=0.0, width=1, height=1, fov_deg=1.0, pitch_deg=pitch,
-                     azimuth_deg=azim).frame()[0]
+        if prior.pitch_deg is None:
+            raise InputError(f"method {method!r} with normal='camera-axis' needs the prior's "
+                             "pitch_deg (optical-axis elevation, deg); it is unknown")
+        fwd = pinhole.forward_from_angles(prior.azimuth_deg or 0.0, prior.pitch_deg)
         return -fwd, "surfaces assumed square to the optical axis (fronto-parallel)"
     n = np.asarray(normal, dtype=float)
     if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
@@ -98,27 +97,25 @@ def _resolve_normal(normal, meta, *, method: str):
 
 
 _SETUP_CACHE: dict = {}
-_META_KEYS = ("camera", "filters", "water", "sun", "sky", "isp", "images")
 
 
-def setup(unfiltered, **kwargs) -> Setup:
-    """Build the spectral model and the calibrations from ``meta`` and explicit options
-    (options win; each may be a name or a sim object). Cached on the meta entries it reads and
-    the options, when they are plain values (names, numbers), so a video loop pays it once."""
+def setup(unfiltered, *, prior, method: str = "beer-lambert", **kwargs) -> Setup:
+    """Build the spectral model and the calibrations from ``prior``
+    (:class:`~colorshift.estimator.prior.OpticsPrior`) and explicit options (options win).
+    Cached on the prior's digest and the options, when they are plain values (names,
+    numbers), so a video loop pays it once."""
     import json
 
+    prior = require_prior(prior, method=method)
     dtype = np.asarray(unfiltered).dtype
-    meta = kwargs.get("meta")
     try:
-        plain = {k: v for k, v in kwargs.items() if k != "meta"}
-        key = json.dumps({"dtype": dtype.str, "options": plain,
-                          "meta": {k: meta.get(k) for k in _META_KEYS} if isinstance(meta, dict)
-                          else None}, sort_keys=True, allow_nan=True)
+        key = json.dumps({"dtype": dtype.str, "options": kwargs, "method": method,
+                          "prior": prior.digest}, sort_keys=True, allow_nan=True)
     except (TypeError, ValueError):
-        key = None                      # objects or arrays among the options: no caching
+        key = None                      # arrays among the options: no caching
     if key is not None and key in _SETUP_CACHE:
         return _SETUP_CACHE[key]
-    out = _setup(dtype, **kwargs)
+    out = _setup(dtype, prior=prior, method=method, **kwargs)
     if key is not None:
         if len(_SETUP_CACHE) > 32:
             _SETUP_CACHE.clear()
@@ -126,48 +123,27 @@ def setup(unfiltered, **kwargs) -> Setup:
     return out
 
 
-def _setup(dtype, *, meta=None, method: str = "beer-lambert", camera=None,
-           lens_filter=None, water=None, illumination=None, kind=None, encoding=None,
-           bit_depth=None, exposure_scales=None, white_balance_gains=None, normal="auto",
-           depth_hint_m=None, attenuation: str = "beam", reflectance=None) -> Setup:
-    from colorshift.sim.camera.filters import Filter, lens_filter as make_filter
-    from colorshift.sim.camera.sensitivities import Camera as Sensor, camera as make_camera
-
-    from colorshift.estimator import meta as M
-
+def _setup(dtype, *, prior, method: str, kind=None, encoding=None, bit_depth=None,
+           exposure_scales=None, white_balance_gains=None, normal="auto", depth_hint_m=None,
+           attenuation: str = "beam", reflectance=None) -> Setup:
     notes = []
-    cam = (camera if isinstance(camera, Sensor) else make_camera(camera) if camera is not None
-           else M.camera_from_meta(meta, method=method))
-    flt = (lens_filter if isinstance(lens_filter, Filter) else make_filter(lens_filter)
-           if lens_filter is not None else M.filter_from_meta(meta, method=method))
-    if water is None:
-        water = M.water_from_meta(meta, method=method)
-    elif isinstance(water, str):
-        from colorshift.sim.water import water_body
-        water = water_body(water)
-    if illumination is None:
-        illumination = M.illumination_from_meta(meta, method=method)
-    tables = att.spectral_tables(camera=cam, lens_filter=flt, water=water,
-                                 illumination=illumination, reflectance=reflectance,
-                                 attenuation=attenuation)
-    n, note = _resolve_normal(normal, meta, method=method)
+    tables = att.spectral_tables(prior, reflectance=reflectance, attenuation=attenuation)
+    n, note = _resolve_normal(normal, prior, method=method)
     notes.append(note)
     if depth_hint_m is None:
-        depth_hint_m = M.optional(meta, "camera", "depth_m")
+        depth_hint_m = prior.camera_depth_m
         if depth_hint_m is None:
             depth_hint_m = 0.0
-            notes.append("no camera depth in meta: sky light taken to cross as much water as "
-                         "the sun's")
+            notes.append("no camera depth in the prior: sky light taken to cross as much water "
+                         "as the sun's")
         else:
             notes.append("sky light's extra path below the surface computed at the camera's depth")
     model = _cached_model(tables, n, float(depth_hint_m))
-    cal = M.calibrations(meta, dtype=dtype, kind=kind, encoding=encoding, bit_depth=bit_depth,
-                         exposure_scales=exposure_scales, white_balance_gains=white_balance_gains)
+    cal = calibrations(prior, dtype=dtype, kind=kind, encoding=encoding, bit_depth=bit_depth,
+                       exposure_scales=exposure_scales, white_balance_gains=white_balance_gains)
     if any(c.jpeg for c in cal):
         notes.append("JPEG input: block artefacts are not in the noise model")
-    notes.append(f"model: {cam.name}, filter {flt.name}, water {water.water_type} "
-                 f"({water.temperature_c:g} C, {water.salinity_psu:g} PSU), attenuation "
-                 f"{attenuation}, grey surfaces")
+    notes.append(f"model: {prior.summary()}, attenuation {attenuation}, grey surfaces")
     return Setup(tables, model, cal, n, float(depth_hint_m), tuple(notes))
 
 
@@ -519,7 +495,7 @@ def _run_general(u, f, setup_, *, min_snr, fused, bufs, pilot_m):
     return counts
 
 
-def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=CHANNELS,
+def estimate(unfiltered, filtered, *, prior=None, min_snr: float = 3.0, channels=CHANNELS,
              segment: bool = False, crop: bool = False, out: dict | None = None,
              **model_options) -> EstimateResult:
     """Path-length maps from one pair (see the module docstring).
@@ -535,12 +511,15 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
     ``out`` (preallocated H x W C-contiguous float64 maps under the keys of :data:`MAP_KEYS`
     and a bool ``valid``, overwritten and returned: reusing them from frame to frame is the
     real-time mode, as new 1920 x 1080 maps cost more than 16 ms in page faults alone), and
-    for the model ``camera``,
-    ``lens_filter``, ``water``, ``illumination``, ``kind`` ("processed"/"radiance"),
-    ``encoding``, ``bit_depth``, ``exposure_scales`` (unfiltered, filtered),
-    ``white_balance_gains``, ``normal``, ``depth_hint_m``, ``attenuation``, ``reflectance``,
-    each overriding meta.
+    for the model ``kind`` ("processed"/"radiance"), ``encoding``, ``bit_depth``,
+    ``exposure_scales`` (unfiltered, filtered), ``white_balance_gains``, ``normal``,
+    ``depth_hint_m``, ``attenuation`` ("beam"/"absorption"), ``reflectance`` (on the prior's
+    grid), each overriding the prior.
+
+    ``prior``: the :class:`~colorshift.estimator.prior.OpticsPrior` the model is built from
+    (required; :mod:`colorshift.validation.priors` builds one from a pair's metadata).
     """
+    prior = require_prior(prior, method="beer-lambert")
     u, f = check_pair(unfiltered, filtered, crop=crop)
     try:
         min_snr = float(min_snr)
@@ -553,7 +532,7 @@ def estimate(unfiltered, filtered, *, meta=None, min_snr: float = 3.0, channels=
         check_choice(c, CHANNELS, name="channel")
     if not chans:
         raise InputError("channels must name at least one of red, green, blue")
-    s = setup(u, meta=meta, **model_options)
+    s = setup(u, prior=prior, **model_options)
     for cal, img, name in zip(s.calibration, (u, f), ("unfiltered", "filtered")):
         if not (img.dtype == np.uint8 and cal.top >= 255):     # else no code can be too high
             cal.check_values(img, name=name)

@@ -1,10 +1,10 @@
 """Camera rays and the paths light takes to them (z up, the surface at z = 0).
 
-Conventions, shared with :mod:`colorshift.sim.light.surface`: azimuths are measured clockwise from +y
-towards +x; a camera at azimuth a and pitch p (optical-axis elevation, positive up) looks along
-``(sin a cos p, cos a cos p, sin p)``. A pinhole camera with a field of view ``fov_deg`` across
-the image's x axis (``fov_axis="x"``, Mitsuba's default) or y axis; pixel (row, col) looks
-through its centre, row 0 at the top.
+The rays are :mod:`colorshift.pinhole`'s, the one model the simulator uses too: azimuths are
+measured clockwise from +y towards +x; a camera at azimuth a and pitch p (optical-axis elevation,
+positive up) looks along ``(sin a cos p, cos a cos p, sin p)``, with no roll. The field of view
+``fov_deg`` spans the image's x axis (``fov_axis="x"``, Mitsuba's default) or y axis; pixel
+(row, col) looks through its centre, row 0 at the top.
 
 For a point at range r along a unit ray d from a camera at depth z_c, the point's depth is
 ``z = z_c - r d_z`` and the sunlight that reaches it crossed ``z / cos(theta_w)`` of water
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from colorshift import pinhole
 from colorshift.errors import InputError, check_range
 
 
@@ -52,41 +53,38 @@ class Camera:
 
     def frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(forward, right, up) unit vectors in the world."""
-        a, p = np.radians(self.azimuth_deg), np.radians(self.pitch_deg)
-        forward = np.array([np.sin(a) * np.cos(p), np.cos(a) * np.cos(p), np.sin(p)])
-        right = np.array([np.cos(a), -np.sin(a), 0.0])
-        up = np.cross(right, forward)
-        return forward, right, up
+        return pinhole.frame(pinhole.forward_from_angles(self.azimuth_deg, self.pitch_deg),
+                             pinhole.up_from_angles(self.azimuth_deg, self.pitch_deg))
 
     def rays(self) -> np.ndarray:
         """H x W x 3 unit ray directions through the pixel centres."""
-        w, h = int(self.width), int(self.height)
-        t = np.tan(np.radians(self.fov_deg) / 2)
-        tx, ty = (t, t * h / w) if self.fov_axis == "x" else (t * w / h, t)
-        u = ((np.arange(w) + 0.5) / w * 2 - 1) * tx
-        v = (1 - (np.arange(h) + 0.5) / h * 2) * ty
-        forward, right, up = self.frame()
-        d = forward + u[None, :, None] * right + v[:, None, None] * up
-        return d / np.linalg.norm(d, axis=2, keepdims=True)
+        return pinhole.ray_directions(
+            width=int(self.width), height=int(self.height), fov_deg=self.fov_deg,
+            forward=pinhole.forward_from_angles(self.azimuth_deg, self.pitch_deg),
+            up=pinhole.up_from_angles(self.azimuth_deg, self.pitch_deg), fov_axis=self.fov_axis)
 
 
-def camera_from_meta(meta, *, method: str, shape=None) -> Camera:
-    """The camera of meta['camera']; width and height default to the image ``shape``."""
-    from colorshift.estimator.meta import optional, require
+_WHAT = {"camera_depth_m": "camera depth below the surface, m", "fov_deg": "field of view, deg",
+         "pitch_deg": "optical-axis elevation, deg"}
 
-    cam = require(meta, "camera", method=method)
-    width = cam.get("width") or (shape[1] if shape is not None else None)
-    height = cam.get("height") or (shape[0] if shape is not None else None)
+
+def camera_from_prior(prior, *, method: str, shape=None) -> Camera:
+    """The camera geometry of ``prior`` (:class:`~colorshift.estimator.prior.OpticsPrior`); width
+    and height default to the image ``shape``. An unknown field is one line naming it."""
+    from colorshift.estimator.prior import known, require
+
+    prior = require(prior, method=method)
+    width = prior.width_px or (shape[1] if shape is not None else None)
+    height = prior.height_px or (shape[0] if shape is not None else None)
     if width is None or height is None:
-        require(meta, "camera", "width", method=method)
-    c = Camera(depth_m=float(require(meta, "camera", "depth_m", method=method)),
+        known(prior, "width_px", method=method, what="image width, pixels")
+    c = Camera(depth_m=known(prior, "camera_depth_m", method=method, what=_WHAT["camera_depth_m"]),
                width=int(width), height=int(height),
-               fov_deg=float(require(meta, "camera", "fov_deg", method=method)),
-               pitch_deg=float(require(meta, "camera", "pitch_deg", method=method)),
-               azimuth_deg=float(optional(meta, "camera", "azimuth_deg", default=0.0)),
-               fov_axis=str(optional(meta, "camera", "fov_axis", default="x")))
+               fov_deg=known(prior, "fov_deg", method=method, what=_WHAT["fov_deg"]),
+               pitch_deg=known(prior, "pitch_deg", method=method, what=_WHAT["pitch_deg"]),
+               azimuth_deg=prior.azimuth_deg or 0.0, fov_axis=prior.fov_axis)
     if shape is not None and (c.height, c.width) != tuple(shape[:2]):
-        raise InputError(f"meta['camera'] says {c.width}x{c.height} pixels but the images are "
+        raise InputError(f"the prior's camera is {c.width}x{c.height} pixels but the images are "
                          f"{shape[1]}x{shape[0]}")
     return c
 

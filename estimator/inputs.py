@@ -4,7 +4,8 @@ Every estimator takes two H x W x 3 arrays (RGB), ``uint8``, ``uint16`` or float
 :func:`check_pair` refuses everything else with one line naming what is wrong and what is
 allowed. Nothing here modifies its inputs.
 
-:class:`Calibration` undoes the camera pipeline of :mod:`colorshift.sim.camera.isp` for one image:
+:class:`Calibration` undoes the simulator's camera pipeline (its ISP) for one image, with the
+settings an :class:`~colorshift.estimator.prior.OpticsPrior` holds (:func:`calibrations`):
 
 * ``kind="processed"``: integer codes (or floats in [0, 1]) out of the ISP. Code ``v`` of
   ``bit_depth`` bits is ``v / (2**bit_depth - 1)``, decoded with the IEC 61966-2-1 sRGB curve
@@ -105,7 +106,7 @@ def check_pair(unfiltered, filtered, *, crop: bool = False) -> tuple[np.ndarray,
 
 
 def srgb_decode(v):
-    """IEC 61966-2-1 decoding of values in [0, 1] (the same curve as :mod:`colorshift.sim.camera.isp`)."""
+    """IEC 61966-2-1 decoding of values in [0, 1] (the curve the simulator's ISP encodes with)."""
     v = np.clip(v, 0.0, 1.0)
     return np.where(v <= 0.04045, v / 12.92, np.power((v + 0.055) / 1.055, 2.4))
 
@@ -271,3 +272,34 @@ def combine_status(a, b):
     a = np.asarray(a, dtype=np.uint8)
     b = np.asarray(b, dtype=np.uint8)
     return np.where(a == OK, b, np.where(b == OK, a, np.minimum(a, b))).astype(np.uint8)
+
+
+def calibrations(prior, *, dtype, kind: str | None = None, encoding: str | None = None,
+                 bit_depth: int | None = None, exposure_scales=None,
+                 white_balance_gains=None) -> tuple[Calibration, Calibration]:
+    """(unfiltered, filtered) :class:`Calibration` from an
+    :class:`~colorshift.estimator.prior.OpticsPrior` and the explicit options, which win.
+    ``kind`` defaults to ``processed`` for integer images and ``radiance`` for floats; exposure
+    scales unknown to both stay unknown (None: the result is relative)."""
+    dtype = np.dtype(dtype)
+    if kind is None:
+        kind = "processed" if dtype.kind == "u" else "radiance"
+    out = []
+    for i in range(2):
+        bits = bit_depth or prior.bit_depths[i]
+        if bits is None and dtype.kind == "u":
+            bits = 8 if dtype == np.uint8 else 16
+        if exposure_scales is not None:
+            scale = None if exposure_scales[i] is None else float(exposure_scales[i])
+        else:
+            scale = prior.exposure_scales[i]
+        gains = (white_balance_gains[i] if white_balance_gains is not None
+                 else tuple(float(g) for g in prior.white_balance_gains[i]))
+        cal = Calibration(
+            kind=kind, encoding=str(encoding or prior.encodings[i]),
+            bit_depth=None if bits is None else int(bits), exposure_scale=scale,
+            white_balance_gains=tuple(gains), noise=prior.noise,
+            full_well_electrons=prior.full_well_electrons,
+            read_noise_electrons=prior.read_noise_electrons, jpeg=prior.jpeg[i])
+        out.append(cal.with_dtype(dtype))
+    return out[0], out[1]

@@ -32,9 +32,11 @@ Where the appendix and the text disagree (the appendix wins by default):
   appendix sign a larger value is farther. The validation harness measures which is right.
 * phi. The appendix uses 0.00689 for red and green and 0.00331 for blue; Table 3 prints 0.00689
   (620 nm), 0.0331 (510 nm) and 0.00639 (440 nm): ``coefficients="table3"``. Both rest on a
-  1/cm value read as 1/m (DESIGN.md section 1); ``"corrected"`` uses the absorption of this
-  sea water at 620/510/440 nm (:func:`colorshift.sim.thesis.corrected`: 27.55 C, 34.60 PSU, about
-  0.27, 0.035 and 0.007 1/m). Eq. 4.1's 0.14517 "with d in mm" is 1/phi_620 = 145.14 m.
+  1/cm value read as 1/m (:mod:`colorshift.sim.thesis` explains); ``"corrected"`` uses the
+  absorption a(l) of the water an :class:`~colorshift.estimator.prior.OpticsPrior` describes, at
+  620/510/440 nm (pure sea water at the thesis's 27.55 C and 34.60 PSU gives about 0.27, 0.035
+  and 0.007 1/m). The printed numbers come from :mod:`colorshift.jones2017`; no other method
+  option needs a prior. Eq. 4.1's 0.14517 "with d in mm" is 1/phi_620 = 145.14 m.
 * The text divides "the R value from the unfiltered image by the R value from the filtered
   image" (U/F); the appendix computes F./U.
 * The text says pixels whose value "exceed a threshold" were set to "a nominal value"; the
@@ -70,10 +72,12 @@ SIGNS = ("appendix", "equation")
 MAP_KEYS = ("red", "green", "blue", "rgb")
 
 
-def phi_per_m(coefficients="appendix") -> dict[str, float]:
-    """phi per colour channel, 1/m: ``"appendix"``, ``"table3"``, ``"corrected"`` or a mapping
-    ``{"red": .., "green": .., "blue": ..}`` of positive numbers."""
-    from colorshift.sim import thesis as th
+def phi_per_m(coefficients="appendix", *, prior=None) -> dict[str, float]:
+    """phi per colour channel, 1/m: ``"appendix"``, ``"table3"``, ``"corrected"`` (the
+    absorption of ``prior``, an :class:`~colorshift.estimator.prior.OpticsPrior`, at 620, 510 and
+    440 nm; linear interpolation on its grid) or a mapping ``{"red": .., "green": .., "blue": ..}``
+    of non-zero numbers."""
+    from colorshift import jones2017 as th
 
     if isinstance(coefficients, Mapping):
         missing = [c for c in CHANNELS if c not in coefficients]
@@ -99,8 +103,22 @@ def phi_per_m(coefficients="appendix") -> dict[str, float]:
     if coefficients == "table3":
         return {"red": th.TABLE3[620].phi_per_m, "green": th.TABLE3[510].phi_per_m,
                 "blue": th.TABLE3[440].phi_per_m}
-    wl = {"red": 620.0, "green": 510.0, "blue": 440.0}
-    return {c: float(th.corrected(wl[c])) for c in CHANNELS}
+    from colorshift.estimator.prior import require
+
+    if prior is None:
+        raise InputError("thesis coefficients 'corrected' need an optics prior (its "
+                         "absorption_per_m at 620, 510 and 440 nm); give prior=, or choose "
+                         "appendix or table3")
+    prior = require(prior, method="thesis")
+    wl = prior.wavelength_nm
+    out = {}
+    for c in CHANNELS:
+        x = float(th.CHANNEL_WAVELENGTH_NM[c])
+        if not wl[0] <= x <= wl[-1]:
+            raise InputError(f"the prior's wavelength_nm ({wl[0]:g}-{wl[-1]:g} nm) does not "
+                             f"reach {x:g} nm, which thesis coefficients 'corrected' need")
+        out[c] = float(np.interp(x, wl, prior.absorption_per_m))
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,12 +224,12 @@ def _no_finite_error():
 
 
 def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appendix",
-             crop: bool = False, out: dict | None = None) -> ThesisMaps:
+             crop: bool = False, out: dict | None = None, prior=None) -> ThesisMaps:
     """The appendix's maps for one pair (see the module docstring for its semantics).
 
     ``unfiltered``, ``filtered``: H x W x 3 arrays, uint8, uint16 or float (values as MATLAB's
     ``double(imread(...))``: not rescaled). ``coefficients``: ``"appendix"`` (default),
-    ``"table3"``, ``"corrected"`` or a mapping of phi per channel (1/m). ``sign``:
+    ``"table3"``, ``"corrected"`` (needs ``prior``) or a mapping of phi per channel (1/m). ``sign``:
     ``"appendix"`` (default, log(F/U)/(-phi)) or ``"equation"`` (eq. 3.2). ``crop``: cut the
     filtered image to the unfiltered one's size, as the appendix did silently. ``out``: optional
     preallocated H x W float64 C-contiguous arrays for ``red``, ``green``, ``blue``, ``rgb``
@@ -221,7 +239,7 @@ def estimate(unfiltered, filtered, *, coefficients="appendix", sign: str = "appe
     """
     check_choice(sign, SIGNS, name="thesis sign")
     u, f = check_pair(unfiltered, filtered, crop=crop)
-    phi = phi_per_m(coefficients)
+    phi = phi_per_m(coefficients, prior=prior)
     div = _divisors(phi, sign)
     h, w = u.shape[:2]
     kern = _kernels.get() if u.dtype == np.uint8 else None
@@ -522,16 +540,17 @@ def _valid_buffer(v, shape):
     return v
 
 
-def run(unfiltered, filtered, *, meta=None, coefficients="appendix", sign: str = "appendix",
+def run(unfiltered, filtered, *, prior=None, coefficients="appendix", sign: str = "appendix",
         crop: bool = False, channel: str = "red", out: dict | None = None):
     """:func:`estimate` as an :class:`~colorshift.estimator.result.EstimateResult` (primary: ``channel``,
     the red map by default: "the analysis focuses on the R matrices"). ``out`` as for
-    :func:`estimate`, and optionally ``out["valid"]``, an H x W bool array for the mask."""
+    :func:`estimate`, and optionally ``out["valid"]``, an H x W bool array for the mask.
+    ``prior`` is read only by ``coefficients="corrected"``."""
     from colorshift.estimator.result import EstimateResult
 
     check_choice(channel, MAP_KEYS, name="thesis primary map")
     v_out = None if out is None else out.get("valid")
-    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop,
+    m = estimate(unfiltered, filtered, coefficients=coefficients, sign=sign, crop=crop, prior=prior,
                  out=None if out is None else {k: a for k, a in out.items() if k != "valid"})
     maps = {k: m[k] for k in MAP_KEYS}
     prim = maps[channel]

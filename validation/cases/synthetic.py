@@ -2,13 +2,14 @@
 
 :func:`scene_pair` renders any per-pixel geometry through :func:`colorshift.sim.analytic.linear_images`
 and, optionally, the ISP (:func:`colorshift.sim.camera.isp.process_pair`), and writes the meta dict the
-renderer would (:func:`colorshift.estimator.meta.build_meta`), so that tests and benchmarks go through the
-same code path as real renders. :func:`plane_pair` is the common case: a Lambertian plane,
+renderer would (:func:`build_meta`), so that tests and benchmarks go through the same code path as
+real renders (the estimators get their prior from that dict: :mod:`colorshift.validation.priors`). :func:`plane_pair` is the common case: a Lambertian plane,
 slanted or square to the camera, its range computed by ray-plane intersection.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,8 +63,6 @@ def scene_pair(camera: Camera, *, range_m, normal, material=None, reflectance=0.
     from colorshift.sim.camera.response import image_responses
     from colorshift.sim.camera.sensitivities import camera as sensor
     from colorshift.sim.light.illumination import illumination
-
-    from colorshift.estimator.meta import build_meta
 
     r = np.asarray(range_m, dtype=float)
     shape = (int(camera.height), int(camera.width))
@@ -128,3 +127,36 @@ def plane_pair(*, camera_depth_m: float = 5.0, width: int = 48, height: int = 32
     # the side of the plane the camera sees
     n_seen = n if float(n @ (camera.position - point)) > 0 else -n
     return scene_pair(camera, range_m=r, normal=n_seen, **kwargs)
+
+
+def build_meta(*, camera_name: str, filters, water, illum, camera_depth_m: float,
+               fov_deg: float, width: int, height: int, pitch_deg: float = 0.0,
+               azimuth_deg: float = 0.0, isp_settings=None, processed=None) -> dict:
+    """The meta dict the renderer writes, for a pair made with :mod:`colorshift.sim.analytic`.
+
+    ``water`` is a :class:`~colorshift.sim.water.body.WaterBody`, ``illum`` an
+    :class:`~colorshift.sim.light.illumination.Illumination`, ``isp_settings`` an
+    :class:`~colorshift.sim.camera.isp.ISPSettings` and ``processed`` a dict image name ("unfiltered",
+    "filtered") -> :class:`~colorshift.sim.camera.isp.ProcessedImage`.
+    """
+    p = illum.parameters or {}
+    meta = {
+        "camera": {"depth_m": float(camera_depth_m), "sensitivity": camera_name,
+                   "fov_deg": float(fov_deg), "fov_axis": "x", "width": int(width),
+                   "height": int(height), "pitch_deg": float(pitch_deg),
+                   "azimuth_deg": float(azimuth_deg)},
+        "filters": list(filters),
+        "water": {k: v for k, v in water.describe().items()
+                  if k in ("type", "temperature_c", "salinity_psu", "source", "parameters")},
+        "sun": {"zenith_deg": illum.sun_zenith_deg, "azimuth_deg": illum.sun_azimuth_deg,
+                "enabled": bool(p.get("sun_enabled", illum.has_sun)),
+                "cct_k": p.get("sun_cct_k"),
+                "irradiance_560_w_m2_nm": p.get("sun_irradiance_560_w_m2_nm")},
+        "sky": {"enabled": bool(p.get("sky_enabled", illum.has_sky)),
+                "radiance_560_w_m2_sr_nm": p.get("sky_radiance_560_w_m2_sr_nm")},
+    }
+    if isp_settings is not None:
+        meta["isp"] = isp_settings.describe()
+    if processed:
+        meta["images"] = {name: img.meta() for name, img in processed.items()}
+    return json.loads(json.dumps(meta))  # JSON-clean, as a reader of meta.json would see it

@@ -48,15 +48,24 @@ def _say(msg: str, quiet: bool):
                    "camera depth and optics (needs --meta), or from one known range (--anchor).")
 @click.option("--meta", "meta_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="meta.json of the pair (camera, filter, water, sun, ISP, "
-                                 "exposures). beer-lambert and absolute need it.")
+                                 "exposures): the estimator's optics prior is built from it, "
+                                 "exactly the optics that made the pair. beer-lambert and "
+                                 "absolute need it or --prior.")
+@click.option("--prior", "prior_path", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="A saved optics prior (JSON, as written to --out/prior.json) "
+                                 "to use instead of --meta: edit one to estimate with other "
+                                 "water, filter, camera or exposures than the pair's "
+                                 "(docs/estimators.md, The prior).")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False, path_type=Path),
               help="Folder to create with maps.exr (one float32 channel per map, plus 'valid'), "
-                   "result.json and figures/*.png. Written to a temporary folder first and "
+                   "result.json, prior.json (the optics prior used, when one was: edit it and "
+                   "give it back with --prior) and figures/*.png. Written to a temporary folder first and "
                    "renamed at the end, so nothing is left half-written.")
 @click.option("--coefficients", default="appendix", show_default=True,
               type=click.Choice(["appendix", "table3", "corrected"]),
               help="thesis only: phi per channel, as the appendix uses them, as Table 3 prints "
-                   "them, or the corrected absorption of that water.")
+                   "them, or the absorption of the prior's water (corrected; needs --meta or "
+                   "--prior).")
 @click.option("--sign", default="appendix", show_default=True,
               type=click.Choice(["appendix", "equation"]),
               help="thesis only: log(F/U)/(-phi) as the appendix computes it, or eq. 3.2.")
@@ -82,18 +91,21 @@ def _say(msg: str, quiet: bool):
 @click.option("--force", is_flag=True, default=False,
               help="Replace --out if it exists (only once the new results are complete).")
 @click.option("--quiet", is_flag=True, default=False, help="No progress lines on stderr.")
-def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coefficients, sign,
-             crop, anchor_text, min_snr, normal, segment, figures, max_grid, force, quiet):
+def estimate(unfiltered_path, filtered_path, method, meta_path, prior_path, out_dir, coefficients,
+             sign, crop, anchor_text, min_snr, normal, segment, figures, max_grid, force, quiet):
     """Turn an image pair into distance maps with one estimator and write them to --out.
 
     Example: colorshift estimate --unfiltered out/pair/unfiltered.png --filtered
     out/pair/filtered.png --meta out/pair/meta.json --method beer-lambert --out out/maps
+
+    With a deliberately different prior: edit out/maps/prior.json (e.g. its attenuation_per_m)
+    and run again with --prior out/maps/prior.json instead of --meta.
     """
     import numpy as np
 
     import colorshift.estimator
     from colorshift.estimator import io as eio
-    from colorshift.estimator import meta as emeta
+    from colorshift.estimator import prior as eprior
 
     anchor = _parse_anchor(anchor_text)
     if anchor is not None and method != "absolute":
@@ -110,7 +122,21 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
         raise InputError(f"the pair must share one format: unfiltered is {u_info['format']} "
                          f"({u_info['bit_depth'] or 'float'} bit), filtered {f_info['format']} "
                          f"({f_info['bit_depth'] or 'float'} bit)")
-    meta = emeta.load(meta_path) if meta_path is not None else None
+    if meta_path is not None and prior_path is not None:
+        raise InputError("give --meta or --prior, not both: the prior replaces what meta.json says")
+    needs_prior = method != "thesis" or coefficients == "corrected"
+    if needs_prior and meta_path is None and prior_path is None:
+        what = f"--method {method}" if method != "thesis" else "--coefficients corrected"
+        raise InputError(f"{what} needs the render metadata (--meta meta.json) or a saved "
+                         "prior (--prior prior.json)")
+    from colorshift.validation import priors
+
+    meta = priors.load_meta(meta_path) if meta_path is not None else None
+    prior = None
+    if prior_path is not None:
+        prior = eprior.load(prior_path)
+    elif meta is not None and needs_prior:
+        prior = priors.prior_from_meta(meta)          # exactly the optics that made the pair
     options = {}
     if method == "thesis":
         options.update(coefficients=coefficients, sign=sign, crop=crop)
@@ -125,7 +151,7 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
     if segment and method != "beer-lambert":
         raise InputError("--segment is only for --method beer-lambert")
     _say(f"estimating ({method}) on {u.shape[1]}x{u.shape[0]} pixels", quiet)
-    result = colorshift.estimator.estimate(method, u, f, meta=meta, **options)
+    result = colorshift.estimator.estimate(method, u, f, prior=prior, **options)
 
     parent = out_dir.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
@@ -136,6 +162,9 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
         _say("writing maps.exr", quiet)
         eio.write_exr(tmp / "maps.exr", maps)
         written = ["maps.exr"]
+        if prior is not None:
+            eprior.save(prior, tmp / "prior.json")
+            written.append("prior.json")
         if figures:
             from colorshift.estimator import figures as figs
 
@@ -153,6 +182,7 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
         summary = result.summary()
         summary.update({"inputs": {"unfiltered": str(unfiltered_path), "filtered": str(filtered_path),
                                    "meta": None if meta_path is None else str(meta_path),
+                                   "prior": None if prior_path is None else str(prior_path),
                                    "format": u_info},
                         "options": {k: (list(v) if isinstance(v, tuple) else v)
                                     for k, v in options.items()},

@@ -9,7 +9,7 @@ import pytest
 
 @functools.lru_cache(maxsize=None)
 def _pair(**kwargs):
-    from colorshift.estimator.synthetic import plane_pair
+    from colorshift.validation.cases.synthetic import plane_pair
 
     return plane_pair(**kwargs)
 
@@ -21,6 +21,16 @@ def pair(isp=None, **kwargs):
     if isp is not None:
         kwargs["isp"] = ISPSettings(**dict(isp))
     return _pair(**kwargs)
+
+
+@functools.lru_cache(maxsize=None)
+def thesis_water_prior():
+    """The exact prior of a small analytic pair, with pure sea water at the thesis's 27.55 C and
+    34.60 PSU: what thesis coefficients 'corrected' read their absorption from."""
+    from colorshift.validation.priors import prior_from_meta
+
+    return prior_from_meta(_pair(width=4, height=3).meta, water_type="pure", temperature_c=27.55,
+                           salinity_psu=34.6)
 
 
 @pytest.fixture

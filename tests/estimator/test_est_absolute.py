@@ -5,6 +5,7 @@ import pytest
 from conftest import pair
 
 import colorshift.estimator
+from colorshift.validation.priors import prior_from_meta
 from colorshift.estimator import absolute
 from colorshift.errors import InputError
 
@@ -26,7 +27,7 @@ def test_absolute_range_within_2_percent_up_to_8_m_of_path(case, water, isp):
     p = pair(isp=isp, camera_depth_m=depth, distance_m=distance, yaw_deg=yaw, width=32,
              height=24, water=water)
     assert np.nanmax(p.truth["path_m"]) <= 8.0
-    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     assert r.quantity == "range" and r.primary == "range_m" and r.sense == 1
     assert r.valid.all()
     rel = r.maps["range_m"] / p.truth["range_m"] - 1
@@ -42,9 +43,9 @@ def test_given_normal_makes_a_tilted_plane_exact_and_the_default_does_not():
     fwd, right, _ = p.camera.frame()
     t = np.radians(20.0)
     n = -fwd * np.cos(t) + np.cross(right, -fwd) * np.sin(t)
-    good = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, normal=n)
+    good = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta), normal=n)
     assert np.max(np.abs(good.maps["range_m"] / p.truth["range_m"] - 1)) < 1e-3
-    bad = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    bad = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     assert np.max(np.abs(bad.maps["range_m"] / p.truth["range_m"] - 1)) > 0.02
 
 
@@ -54,12 +55,12 @@ def test_range_uncertainty_is_calibrated():
     isp = (("exposure", "locked"), ("noise", True), ("bit_depth", 12), ("encoding", "linear"),
            ("full_well_electrons", 40000.0))
     p = pair(isp=isp, seed=4, camera_depth_m=3.0, distance_m=3.0, width=48, height=36)
-    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     z = ((r.maps["range_m"] - p.truth["range_m"]) / r.maps["range_sigma_m"])[r.valid]
     assert r.valid.mean() > 0.95
     assert 0.75 < np.std(z) < 1.25 and abs(np.mean(z)) < 0.25
     wrong = dict(p.meta, isp=dict(p.meta["isp"], noise=False))
-    r2 = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=wrong)
+    r2 = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(wrong))
     z2 = ((r2.maps["range_m"] - p.truth["range_m"]) / r2.maps["range_sigma_m"])[r2.valid]
     assert np.std(z2) > 4
 
@@ -71,19 +72,19 @@ def test_anchor_recovers_range_without_exposure_metadata():
     p = pair(isp=isp, camera_depth_m=4.0, distance_m=3.0, yaw_deg=35.0, width=40, height=30)
     blind = {k: v for k, v in p.meta.items() if k != "images"}
     with pytest.raises(InputError, match="exposure"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(blind))
     row, col = 15, 20
     anchor = (row, col, float(p.truth["range_m"][row, col]))
-    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
+    r = colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(blind), mode="anchor",
                            anchor=anchor)
     assert r.quantity == "range" and r.info["anchor"]["range_m"] == anchor[2]
     rel = r.maps["range_m"][r.valid] / p.truth["range_m"][r.valid] - 1
     assert r.valid.mean() > 0.95 and np.max(np.abs(rel)) < 0.03
     with pytest.raises(InputError, match="outside"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor",
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(blind), mode="anchor",
                            anchor=(99, 0, 2.0))
     with pytest.raises(InputError, match="needs anchor"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=blind, mode="anchor")
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(blind), mode="anchor")
 
 
 def test_anchoring_the_thesis_map_its_way_fails():
@@ -100,8 +101,8 @@ def test_anchoring_the_thesis_map_its_way_fails():
 
 
 @pytest.mark.parametrize("drop, match", [
-    (("camera", "depth_m"), r"meta\['camera'\]\['depth_m'\]"),
-    (("camera", "fov_deg"), r"meta\['camera'\]\['fov_deg'\]"),
+    (("camera", "depth_m"), r"needs the prior's camera_depth_m"),
+    (("camera", "fov_deg"), r"needs the prior's fov_deg"),
     (("sun",), r"meta\['sun'\]"),
 ])
 def test_missing_meta_is_named(drop, match):
@@ -112,15 +113,15 @@ def test_missing_meta_is_named(drop, match):
     else:
         del meta[drop[0]][drop[1]]
     with pytest.raises(InputError, match=match):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=meta)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(meta))
 
 
 def test_bad_options():
     p = pair(width=8, height=6)
     with pytest.raises(InputError, match="physics, anchor"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="laser")
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta), mode="laser")
     with pytest.raises(InputError, match="range_max_m"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, range_max_m=-1)
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta), range_max_m=-1)
     with pytest.raises(InputError, match="anchor must be"):
-        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, meta=p.meta, mode="anchor",
+        colorshift.estimator.estimate("absolute", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta), mode="anchor",
                            anchor=(1, 2))

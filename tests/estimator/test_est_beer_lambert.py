@@ -5,10 +5,10 @@ import pytest
 from conftest import pair
 
 import colorshift.estimator
+from colorshift.validation.priors import prior_from_meta, prior_from_optics
 from colorshift.estimator import attenuation as att
 from colorshift.estimator import beer_lambert as bl
 from colorshift.estimator.geometry import range_from_path
-from colorshift.estimator.meta import illumination_from_meta
 from colorshift.errors import InputError
 from colorshift.sim.spectral import GRID_NM
 
@@ -20,7 +20,7 @@ SLANTED = dict(camera_depth_m=5.0, distance_m=3.0, yaw_deg=40.0, width=64, heigh
 def _range_differences(p, path_map):
     """Range (m) from a path map with the camera geometry, minus the truth, both relative to
     the pixel whose true range is the median: the range *differences* the thesis is after."""
-    theta_w = illumination_from_meta(p.meta, method="test").sun_water_angle_rad
+    theta_w = prior_from_meta(p.meta).sun_water_angle_rad
     est = range_from_path(p.camera, path_map, theta_w)
     truth = p.truth["range_m"]
     c = np.unravel_index(np.argmin(np.abs(truth - np.median(truth))), truth.shape)
@@ -48,7 +48,7 @@ def test_slanted_plane_range_differences_noise_free(isp):
     """Noise-free pairs of a plane turned 40 deg (ranges 2.2-5.5 m, 5 m deep): beer-lambert's
     range differences within 5 cm everywhere; the thesis's, read its way, off by metres."""
     p = pair(isp=isp, **SLANTED)
-    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     assert r.quantity == "path" and r.sense == 1 and r.valid.all()
     d = _range_differences(p, r.maps["path_m"])
     assert np.max(np.abs(d)) < 0.05
@@ -64,8 +64,8 @@ def test_slanted_plane_range_differences_8bit_noisy():
     standard error, so range differences are compared on 8 x 8 block medians: within 1 m
     everywhere and 0.5 m RMS (seed fixed); the thesis's are not."""
     p = pair(isp=LOCKED8_NOISY, seed=3, **SLANTED)
-    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
-    theta_w = illumination_from_meta(p.meta, method="test").sun_water_angle_rad
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
+    theta_w = prior_from_meta(p.meta).sun_water_angle_rad
     est = _block_median(np.where(r.valid, range_from_path(p.camera, r.maps["path_m"], theta_w),
                                  np.nan))
     truth = _block_median(p.truth["range_m"])
@@ -82,11 +82,11 @@ def test_noise_model_standard_errors_are_calibrated(seed):
     switched off in the metadata gives errors far larger than the claimed sigma."""
     isp = (("exposure", "locked"), ("noise", True), ("bit_depth", 12), ("encoding", "linear"))
     p = pair(isp=isp, seed=seed, camera_depth_m=4.0, distance_m=2.5, width=64, height=48)
-    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     z = ((r.maps["path_m"] - p.truth["path_m"]) / r.maps["path_sigma_m"])[r.valid]
     assert 0.8 < np.std(z) < 1.2 and abs(np.mean(z)) < 0.2
     wrong = dict(p.meta, isp=dict(p.meta["isp"], noise=False))
-    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=wrong)
+    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(wrong))
     z2 = ((r2.maps["path_m"] - p.truth["path_m"]) / r2.maps["path_sigma_m"])[r2.valid]
     assert np.std(z2) > 5
 
@@ -96,11 +96,11 @@ def test_auto_exposure_is_undone_from_meta_and_without_it_the_result_is_relative
     p = pair(isp=isp, **SLANTED)
     assert p.meta["images"]["unfiltered"]["exposure_scale"] != \
         p.meta["images"]["filtered"]["exposure_scale"]
-    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
     assert r.quantity == "path"
     assert np.max(np.abs(r.maps["path_m"] - p.truth["path_m"])) < 0.10
     blind = {k: v for k, v in p.meta.items() if k != "images"}
-    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind)
+    r2 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(blind))
     assert r2.quantity == "relative" and any("unknown" in n for n in r2.notes)
     # the unknown exposure ratio is recovered from the red/green consistency: the true one is
     true_shift = np.log(p.meta["images"]["filtered"]["exposure_scale"]
@@ -112,7 +112,7 @@ def test_auto_exposure_is_undone_from_meta_and_without_it_the_result_is_relative
     # and a known exposure given explicitly wins over missing meta
     scales = (p.meta["images"]["unfiltered"]["exposure_scale"],
               p.meta["images"]["filtered"]["exposure_scale"])
-    r3 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=blind,
+    r3 = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(blind),
                             exposure_scales=scales)
     np.testing.assert_allclose(r3.maps["path_m"], r.maps["path_m"], atol=1e-9)
 
@@ -125,7 +125,7 @@ def test_masks_are_counted_and_never_clamped():
     f[1, :4, 0] = 255                     # saturated
     u[2, :3, 0] = 1                       # a code of 1: SNR ~ 3.5 (quantisation) -> min_snr 5
     u[3, :5, :] = 0                       # no usable channel at all
-    r = colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, min_snr=5.0)
+    r = colorshift.estimator.estimate("beer-lambert", u, f, prior=prior_from_meta(p.meta), min_snr=5.0)
     assert r.masked["red.zero"] == 6 + 5
     assert r.masked["red.saturated"] == 4
     assert r.masked["red.below_noise_floor"] >= 3
@@ -143,8 +143,8 @@ def test_lookup_tables_match_the_direct_computation():
     """The 8-bit tables give what the general code gives for the same codes (float input,
     processed, 8-bit quantisation)."""
     p = pair(isp=LOCKED8_NOISY, seed=5, width=40, height=30, yaw_deg=30.0)
-    a = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
-    b = colorshift.estimator.estimate("beer-lambert", p.unfiltered / 255.0, p.filtered / 255.0, meta=p.meta,
+    a = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta))
+    b = colorshift.estimator.estimate("beer-lambert", p.unfiltered / 255.0, p.filtered / 255.0, prior=prior_from_meta(p.meta),
                            kind="processed", bit_depth=8)
     for k in a.maps:
         # the 8-bit path combines the channels in single precision (complex64 weights)
@@ -162,23 +162,27 @@ def test_out_buffers_and_inputs_not_mutated():
     shape = u.shape[:2]
     out = {k: np.empty(shape) for k in bl.MAP_KEYS}
     out["valid"] = np.empty(shape, bool)
-    r = colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, out=out)
+    r = colorshift.estimator.estimate("beer-lambert", u, f, prior=prior_from_meta(p.meta), out=out)
     assert r.maps["path_m"] is out["path_m"] and r.valid is out["valid"]
     assert np.array_equal(u, p.unfiltered) and np.array_equal(f, p.filtered)
     with pytest.raises(InputError, match="out\\['valid'\\]"):
-        colorshift.estimator.estimate("beer-lambert", u, f, meta=p.meta, out={"valid": np.empty(shape)})
+        colorshift.estimator.estimate("beer-lambert", u, f, prior=prior_from_meta(p.meta), out={"valid": np.empty(shape)})
 
 
 def test_missing_meta_keys_are_named():
     p = pair(width=8, height=6)
-    with pytest.raises(InputError, match="needs the render metadata"):
+    with pytest.raises(InputError, match="method 'beer-lambert' needs an optics prior"):
         colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered)
+    with pytest.raises(InputError, match="needs the render metadata"):
+        prior_from_meta(None)
+    with pytest.raises(InputError, match="takes prior=, not meta="):
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta)
     m = {k: v for k, v in p.meta.items() if k != "water"}
     with pytest.raises(InputError, match=r"meta\['water'\]"):
-        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(m))
     m = dict(p.meta, camera={k: v for k, v in p.meta["camera"].items() if k != "sensitivity"})
     with pytest.raises(InputError, match=r"meta\['camera'\]\['sensitivity'\]"):
-        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=m)
+        colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(m))
 
 
 # --- the model --------------------------------------------------------------------------------
@@ -199,9 +203,10 @@ def _tables(camera=None, filter_name="flip4-dive", water_type="I"):
     from colorshift.sim.light.illumination import illumination
     from colorshift.sim.water import water_body
 
-    return att.spectral_tables(camera=camera or sensor(), lens_filter=lens_filter(filter_name),
-                               water=water_body(water_type).without_scattering(),
-                               illumination=illumination(sun_zenith_deg=30.0, sun_azimuth_deg=180.0))
+    return att.spectral_tables(prior_from_optics(
+        camera=camera or sensor(), lens_filter=lens_filter(filter_name),
+        water=water_body(water_type).without_scattering(),
+        illumination=illumination(sun_zenith_deg=30.0, sun_azimuth_deg=180.0)))
 
 
 def test_a_monochromatic_channel_carries_no_range_information():
@@ -255,7 +260,7 @@ def test_non_monotone_channels_are_inverted_on_their_first_branch_only():
 
 def _segment_scene(with_water_and_sand=True):
     from colorshift.estimator.geometry import Camera, plane_ranges
-    from colorshift.estimator.synthetic import scene_pair
+    from colorshift.validation.cases.synthetic import scene_pair
     from colorshift.sim.camera.isp import ISPSettings
 
     cam = Camera(depth_m=6.0, width=48, height=36, fov_deg=50.0, pitch_deg=-20.0)
@@ -282,7 +287,7 @@ def _segment_scene(with_water_and_sand=True):
 
 def test_segmentation_finds_open_water_and_sand():
     p, truth = _segment_scene()
-    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, meta=p.meta, segment=True)
+    r = colorshift.estimator.estimate("beer-lambert", p.unfiltered, p.filtered, prior=prior_from_meta(p.meta), segment=True)
     labels = r.extras["segment"]
     for code in (0, 1, 2):
         assert np.mean(labels[truth == code] == code) > 0.9, code
@@ -292,7 +297,7 @@ def test_segmentation_finds_open_water_and_sand():
     assert np.isnan(r.maps["path_m"][labels != 0]).all()
     # negative control: a plain wall has neither
     q, _ = _segment_scene(with_water_and_sand=False)
-    r2 = colorshift.estimator.estimate("beer-lambert", q.unfiltered, q.filtered, meta=q.meta, segment=True)
+    r2 = colorshift.estimator.estimate("beer-lambert", q.unfiltered, q.filtered, prior=prior_from_meta(q.meta), segment=True)
     assert np.count_nonzero(r2.extras["segment"]) == 0
 
 

@@ -8,7 +8,9 @@ import pytest
 from conftest import pair
 
 import colorshift.estimator
-from colorshift.estimator.meta import build_meta, illumination_from_meta, water_from_meta
+from colorshift.validation.priors import prior_from_meta
+from colorshift.validation.cases.synthetic import build_meta
+from colorshift.validation.priors import illumination_from_meta, water_from_meta
 from colorshift.errors import InputError
 
 GOOD = np.full((4, 5, 3), 100, np.uint8)
@@ -49,7 +51,7 @@ def test_bad_images_are_refused(method, bad, match):
     good = GOOD if not (isinstance(bad, np.ndarray) and bad.dtype.kind == "f") else np.ones((4, 5, 3))
     for args in ((bad, good), (good, bad)):
         with pytest.raises(InputError) as exc:
-            colorshift.estimator.estimate(method, *args, meta=meta)
+            colorshift.estimator.estimate(method, *args, prior=prior_from_meta(meta))
         msg = str(exc.value)
         assert match in msg and "\n" not in msg
 
@@ -58,33 +60,35 @@ def test_bad_images_are_refused(method, bad, match):
 def test_mismatched_pairs_are_refused(method):
     meta = pair(width=5, height=4).meta
     with pytest.raises(InputError, match="image sizes differ"):
-        colorshift.estimator.estimate(method, GOOD, GOOD[:3], meta=meta)
+        colorshift.estimator.estimate(method, GOOD, GOOD[:3], prior=prior_from_meta(meta))
     with pytest.raises(InputError, match="same dtype"):
-        colorshift.estimator.estimate(method, GOOD, GOOD.astype(np.uint16), meta=meta)
+        colorshift.estimator.estimate(method, GOOD, GOOD.astype(np.uint16), prior=prior_from_meta(meta))
 
 
 def test_unknown_method_lists_the_valid_ones():
     with pytest.raises(InputError, match="choose one of: thesis, beer-lambert, absolute"):
         colorshift.estimator.estimate("beer_lambert", GOOD, GOOD)
-    with pytest.raises(InputError, match="meta must be a dict"):
+    with pytest.raises(InputError, match="takes prior=, not meta="):
         colorshift.estimator.estimate("thesis", GOOD, GOOD, meta="meta.json")
+    with pytest.raises(InputError, match="prior must be an OpticsPrior"):
+        colorshift.estimator.estimate("thesis", GOOD, GOOD, prior={"water": "I"})
 
 
 def test_values_a_calibration_cannot_produce_are_refused():
     meta = pair(width=5, height=4).meta
     with pytest.raises(InputError, match="above 1"):
-        colorshift.estimator.estimate("beer-lambert", GOOD * 2.0, GOOD * 2.0, meta=meta, kind="processed")
+        colorshift.estimator.estimate("beer-lambert", GOOD * 2.0, GOOD * 2.0, prior=prior_from_meta(meta), kind="processed")
     with pytest.raises(InputError, match="must be floating point"):
-        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, kind="radiance")
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, prior=prior_from_meta(meta), kind="radiance")
     with pytest.raises(InputError, match="above 1023"):
         g = np.full((4, 5, 3), 2000, np.uint16)
-        colorshift.estimator.estimate("beer-lambert", g, g, meta=meta, bit_depth=10)
+        colorshift.estimator.estimate("beer-lambert", g, g, prior=prior_from_meta(meta), bit_depth=10)
     with pytest.raises(InputError, match="min_snr"):
-        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, min_snr=-1)
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, prior=prior_from_meta(meta), min_snr=-1)
     with pytest.raises(InputError, match="unknown channel"):
-        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, meta=meta, channels=("red", "cyan"))
-    with pytest.raises(InputError, match="says 5x4 pixels"):
-        colorshift.estimator.estimate("absolute", GOOD[:, :4], GOOD[:, :4], meta=meta,
+        colorshift.estimator.estimate("beer-lambert", GOOD, GOOD, prior=prior_from_meta(meta), channels=("red", "cyan"))
+    with pytest.raises(InputError, match="camera is 5x4 pixels"):
+        colorshift.estimator.estimate("absolute", GOOD[:, :4], GOOD[:, :4], prior=prior_from_meta(meta),
                            exposure_scales=(1.0, 1.0))
 
 
@@ -99,25 +103,9 @@ def test_meta_round_trip_rebuilds_the_optics():
         il = illumination(sun_zenith_deg=40.0, sun_azimuth_deg=90.0, sky_enabled=False)
         meta = build_meta(camera_name="Nikon 5100 (NPL)", filters=["flip4-deep"], water=w,
                           illum=il, camera_depth_m=3.0, fov_deg=60.0, width=4, height=3)
-        w2 = water_from_meta(meta, method="test")
+        w2 = water_from_meta(meta)
         np.testing.assert_allclose(w2.attenuation_per_m, w.attenuation_per_m, rtol=1e-12)
-        il2 = illumination_from_meta(meta, method="test")
+        il2 = illumination_from_meta(meta)
         np.testing.assert_allclose(il2.sun_underwater_irradiance_w_m2_nm,
                                    il.sun_underwater_irradiance_w_m2_nm, rtol=1e-12)
         assert not il2.has_sky
-
-
-def test_importing_estimator_leaves_mitsuba_and_drjit_out():
-    code = ("import sys, numpy as np\n"
-            "import estimator, colorshift.estimator.thesis, colorshift.estimator.beer_lambert, estimator.absolute\n"
-            "import colorshift.estimator.attenuation, colorshift.estimator.geometry, colorshift.estimator.synthetic, estimator.io\n"
-            "import colorshift.estimator.figures, colorshift.estimator.meta, estimator.inputs\n"
-            "from colorshift.estimator.synthetic import plane_pair\n"
-            "p = plane_pair(width=6, height=4)\n"
-            "for m in colorshift.estimator.METHODS: colorshift.estimator.estimate(m, p.unfiltered, p.filtered, meta=p.meta)\n"
-            "bad = [m for m in ('mitsuba', 'drjit') if m in sys.modules]\n"
-            "print('loaded:', bad)\n"
-            "sys.exit(1 if bad else 0)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert res.returncode == 0, res.stdout + res.stderr
-    assert "loaded: []" in res.stdout

@@ -8,9 +8,10 @@ the independent appendix transliteration. ``beer-lambert``: every map bit for bi
 import numpy as np
 import pytest
 from appendix_reference import appendix
-from conftest import pair
+from conftest import pair, thesis_water_prior
 
 import colorshift.estimator
+from colorshift.validation.priors import prior_from_meta
 from colorshift.estimator import _kernels
 from colorshift.estimator import thesis
 from colorshift.errors import InputError
@@ -73,7 +74,7 @@ def test_thesis_kernel_gives_the_numpy_paths_bits(jit, rng, coefficients, sign, 
             u, f = _codes(rng, shape, top, zeros)
             if top == 2 and not zeros:
                 continue                                       # all ones: nothing to test
-            kw = dict(coefficients=coefficients, sign=sign)
+            kw = dict(coefficients=coefficients, sign=sign, prior=thesis_water_prior())
             try:
                 a = jit(True, thesis.estimate, u, f, **kw)
             except InputError:
@@ -179,8 +180,8 @@ def test_beer_lambert_kernel_gives_the_numpy_paths_bits_with_masks(jit):
     u[2, :3, 0] = 1
     u[3, :5, :] = 0
     for min_snr in (0.0, 5.0):
-        a = jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta, min_snr=min_snr)
-        _same_bl(a, jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta,
+        a = jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, prior=prior_from_meta(p.meta), min_snr=min_snr)
+        _same_bl(a, jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, prior=prior_from_meta(p.meta),
                         min_snr=min_snr))
     assert a.masked["red.zero"] == 11 and a.masked["no_usable_channel"] == 5
 
@@ -191,7 +192,7 @@ def test_beer_lambert_kernel_channels_and_relative_mode(jit, channels):
     p = pair(isp=LOCKED8_NOISY, seed=5, width=72, height=60, yaw_deg=30.0)   # 3 chunks
     blind = {k: v for k, v in p.meta.items() if k != "images"}
     for meta in (p.meta, blind):
-        kw = dict(meta=meta, channels=channels)
+        kw = dict(prior=prior_from_meta(meta), channels=channels)
         _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw),
                  jit(False, colorshift.estimator.estimate, "beer-lambert", p.unfiltered, p.filtered, **kw))
 
@@ -205,14 +206,14 @@ def test_beer_lambert_kernel_counts_across_chunks_and_reused_buffers(jit, rng):
     u, f = p.unfiltered.copy(), p.filtered.copy()
     hit = rng.random(u.shape) < 0.3
     u[hit] = rng.choice(np.array([0, 1, 255], np.uint8), size=np.count_nonzero(hit))
-    ref = jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta)
+    ref = jit(False, colorshift.estimator.estimate, "beer-lambert", u, f, prior=prior_from_meta(p.meta))
     assert sum(v for k, v in ref.masked.items() if "." in k) > 3000
     out = {k: np.full(u.shape[:2], 3.0) for k in bl.MAP_KEYS}
     out["valid"] = np.zeros(u.shape[:2], bool)
     for _ in range(2):
-        _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, meta=p.meta, out=out), ref)
+        _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, f, prior=prior_from_meta(p.meta), out=out), ref)
     fv = np.ascontiguousarray(f[:, ::-1])[:, ::-1]
-    _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, fv, meta=p.meta), ref)
+    _same_bl(jit(True, colorshift.estimator.estimate, "beer-lambert", u, fv, prior=prior_from_meta(p.meta)), ref)
 
 
 @pytest.mark.parametrize("on", [True, False])
@@ -243,8 +244,8 @@ def test_new_outputs_are_separate_contiguous_arrays(rng):
             assert not np.shares_memory(a, b)
     u, f = _codes(rng, (9, 11))
     m = thesis.estimate(u, f)
-    r = colorshift.estimator.estimate("beer-lambert", *_bl_pair(), meta=pair(isp=LOCKED8, width=12,
-                                                                  height=9).meta)
+    r = colorshift.estimator.estimate("beer-lambert", *_bl_pair(), prior=prior_from_meta(
+        pair(isp=LOCKED8, width=12, height=9).meta))
     for maps in ([m[k] for k in (*THESIS_MAPS, "difference")], [*r.maps.values(), r.valid]):
         for i, a in enumerate(maps):
             assert a.flags.c_contiguous and a.flags.writeable

@@ -8,16 +8,17 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import colorshift.estimator
+from colorshift.validation.priors import prior_from_meta
 
 SETTINGS = dict(derandomize=True, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-def _meta(shape, isp=True):
+def _prior(shape, isp=True):
     p = pair(width=8, height=6, isp=(("exposure", "locked"), ("noise", True)) if isp else None)
     meta = {k: (dict(v) if isinstance(v, dict) else v) for k, v in p.meta.items()}
     meta["camera"].update(width=shape[1], height=shape[0])
-    return meta
+    return prior_from_meta(meta)
 
 
 shapes = st.tuples(st.integers(1, 7), st.integers(1, 9))
@@ -63,7 +64,7 @@ def _check(result, shape):
 def test_beer_lambert_uint8(pair_):
     u, f = pair_
     u0, f0 = u.copy(), f.copy()
-    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape))
+    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), prior=_prior(u.shape))
     _check(r, u.shape[:2])
     assert r.masked["no_usable_channel"] + int(r.valid.sum()) == u.shape[0] * u.shape[1]
     assert np.array_equal(u, u0) and np.array_equal(f, f0)
@@ -73,7 +74,7 @@ def test_beer_lambert_uint8(pair_):
 @given(float_pairs())
 def test_beer_lambert_float_radiance(pair_):
     u, f = pair_
-    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), meta=_meta(u.shape, isp=False))
+    r = colorshift.estimator.estimate("beer-lambert", _frozen(u), _frozen(f), prior=_prior(u.shape, isp=False))
     _check(r, u.shape[:2])
     zero = (u == 0) | (f == 0)
     assert r.masked["red.zero"] == int(np.count_nonzero(zero[..., 0]))
@@ -83,7 +84,7 @@ def test_beer_lambert_float_radiance(pair_):
 @given(uint8_pairs())
 def test_absolute_uint8(pair_):
     u, f = pair_
-    r = colorshift.estimator.estimate("absolute", _frozen(u), _frozen(f), meta=_meta(u.shape))
+    r = colorshift.estimator.estimate("absolute", _frozen(u), _frozen(f), prior=_prior(u.shape))
     _check(r, u.shape[:2])
     assert np.all(r.maps["range_m"][r.valid] > 0)
     assert np.isfinite(r.maps["range_sigma_m"][r.valid]).all()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from appendix_reference import MatlabError, appendix
-from conftest import pair
+from conftest import pair, thesis_water_prior
 
 import colorshift.estimator
 from colorshift.estimator import thesis
@@ -35,8 +35,8 @@ def _assert_same(ours, ref):
 @pytest.mark.parametrize("coefficients", ["appendix", "table3", "corrected"])
 def test_uint8_matches_the_appendix_exactly(rng, coefficients):
     u, f = _awkward_pair(rng)
-    phi = thesis.phi_per_m(coefficients)
-    ours = thesis.estimate(u, f, coefficients=coefficients)
+    phi = thesis.phi_per_m(coefficients, prior=thesis_water_prior())
+    ours = thesis.estimate(u, f, coefficients=coefficients, prior=thesis_water_prior())
     ref = appendix(u, f, (phi["red"], phi["green"], phi["blue"]))
     _assert_same(ours, ref)
     for k, c in enumerate(("red", "green", "blue")):
@@ -107,8 +107,13 @@ def test_sign_equation_is_eq_3_2(rng):
 def test_coefficients_as_printed():
     assert thesis.phi_per_m("appendix") == {"red": 0.00689, "green": 0.00689, "blue": 0.00331}
     assert thesis.phi_per_m("table3") == {"red": 6.89e-3, "green": 3.31e-2, "blue": 6.39e-3}
-    c = thesis.phi_per_m("corrected")
+    c = thesis.phi_per_m("corrected", prior=thesis_water_prior())
     assert c["red"] == pytest.approx(0.27, abs=0.02) and c["blue"] < c["green"] < c["red"]
+    # the prior's pure sea water at the thesis's conditions is colorshift.sim.thesis.corrected's
+    np.testing.assert_allclose([c["blue"], c["green"], c["red"]],
+                               sim_thesis.corrected([440.0, 510.0, 620.0]), rtol=1e-12)
+    with pytest.raises(InputError, match="'corrected' need an optics prior"):
+        thesis.phi_per_m("corrected")
     assert thesis.phi_per_m({"red": 1, "green": 2, "blue": 3})["blue"] == 3.0
     with pytest.raises(InputError, match="missing blue"):
         thesis.phi_per_m({"red": 1, "green": 2})

@@ -285,9 +285,10 @@ def calibration_from_meta(meta, *, exposure_known: bool = True) -> dict:
 _OPTICS_CACHE: dict = {}
 
 
-def _optics(meta, overrides: dict) -> tuple:
-    """(sensor, filter, water, illumination), cached on the meta entries they come from and the
-    overrides (a sweep builds the same optics for every noise realisation)."""
+def _optics_prior(meta, overrides: dict) -> OpticsPrior:
+    """The prior's optics (sensor, filter, water, daylight; geometry and calibration left at
+    their defaults), cached on the meta entries they come from and the overrides: a sweep builds
+    the same optics for every noise realisation."""
     try:
         key = json.dumps({"meta": {k: meta.get(k) for k in ("camera", "filters", "water", "sun",
                                                             "sky", "illumination")},
@@ -308,7 +309,9 @@ def _optics(meta, overrides: dict) -> tuple:
     water = water_from_meta(meta, water_type=overrides.get("water_type"),
                             temperature_c=overrides.get("temperature_c"),
                             salinity_psu=overrides.get("salinity_psu"))
-    out = (sensor, lens, water, illumination_from_meta(meta))
+    out = prior_from_optics(camera=sensor, lens_filter=lens, water=water,
+                            illumination=illumination_from_meta(meta),
+                            filter_shift_nm=overrides.get("filter_shift_nm", 0.0))
     if key is not None:
         if len(_OPTICS_CACHE) > 32:
             _OPTICS_CACHE.clear()
@@ -344,19 +347,17 @@ def prior_from_meta(meta, *, water_type: str | None = None, temperature_c: float
     overrides = {k: v for k, v in (("water_type", water_type), ("temperature_c", temperature_c),
                                    ("salinity_psu", salinity_psu), ("filter", filter),
                                    ("camera", camera)) if v is not None}
-    sensor, lens, water, illum = _optics(meta, overrides)
+    if shift:
+        overrides["filter_shift_nm"] = shift
+    base = _optics_prior(meta, overrides)
     changed = {k: (v if isinstance(v, (str, int, float)) else getattr(v, "name", str(v)))
                for k, v in overrides.items()}
-    if shift:
-        changed["filter_shift_nm"] = shift
     if not exposure_known:
         changed["exposure_known"] = False
-    return prior_from_optics(
-        camera=sensor, lens_filter=lens, water=water, illumination=illum,
-        camera_geometry=geometry_from_meta(meta),
-        calibration=calibration_from_meta(meta, exposure_known=exposure_known),
-        filter_shift_nm=shift,
-        description={"built_from": "meta", "exact": not changed, "overrides": changed})
+    return base.replace(
+        **geometry_from_meta(meta), **calibration_from_meta(meta, exposure_known=exposure_known),
+        description=dict(base.description, built_from="meta", exact=not changed,
+                         overrides=changed))
 
 
 def estimate_pair(method: str, unfiltered, filtered, meta=None, *, prior_overrides=None,

@@ -11,7 +11,8 @@ What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.per
 minor page faults per call from ``getrusage``; all cases in turn, round after round, so that
 interference from other processes spreads over them alike):
 
-* ``colorshift.estimator.estimate(method, U, F, meta=meta)`` as a caller would run it, two ways:
+* ``colorshift.estimator.estimate(method, U, F, prior=prior)`` as a caller would run it (the
+  exact prior built once from the pair's meta, :func:`colorshift.validation.priors.prior_from_meta`), two ways:
   ``fresh``: new output arrays every call, whose pages the OS must fault in and zero (the
   allocator is set so that this holds for every call, see :func:`fix_allocator`; the faults
   are reported), and ``reused``: every output in ``out=`` buffers reused from frame to frame,
@@ -132,7 +133,7 @@ def make_pair(seed: int = 0):
     """(unfiltered, filtered, meta) at 1920 x 1080: see the module docstring."""
     from PIL import Image
 
-    from colorshift.estimator.synthetic import plane_pair
+    from colorshift.validation.cases.synthetic import plane_pair
     from colorshift.sim.camera.isp import ISPSettings, process_pair
 
     small = plane_pair(camera_depth_m=8.3, distance_m=2.0, yaw_deg=25.0, width=WIDTH // 4,
@@ -406,6 +407,11 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     t0 = time.perf_counter()
     u, f, meta = make_pair()
     t_pair = time.perf_counter() - t0
+    from colorshift.validation.priors import prior_from_meta
+
+    t0 = time.perf_counter()
+    prior = prior_from_meta(meta)             # once, as a video loop would
+    t_prior = time.perf_counter() - t0
     h, w = u.shape[:2]
     jit = _kernels.enabled()
 
@@ -423,9 +429,9 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
         jit_ms["thesis replacement kernel (first pair with a zero)"] = \
             (time.perf_counter() - t0) * 1e3
         with _jit_off():                      # the spectral set-up and 8-bit tables first
-            colorshift.estimator.estimate("beer-lambert", u2, f2, meta=meta)
+            colorshift.estimator.estimate("beer-lambert", u2, f2, prior=prior)
         t0 = time.perf_counter()
-        colorshift.estimator.estimate("beer-lambert", u2, f2, meta=meta)
+        colorshift.estimator.estimate("beer-lambert", u2, f2, prior=prior)
         jit_ms["beer-lambert (first call, 2x2 pair; with packing its tables)"] = \
             (time.perf_counter() - t0) * 1e3
 
@@ -436,10 +442,10 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     bl._SETUP_CACHE.clear()
     bl._LUT_CACHE.clear()
     t0 = time.perf_counter()
-    s = bl.setup(u, meta=meta)
+    s = bl.setup(u, prior=prior)
     t_setup = time.perf_counter() - t0
     t0 = time.perf_counter()
-    colorshift.estimator.estimate("beer-lambert", u, f, meta=meta)
+    colorshift.estimator.estimate("beer-lambert", u, f, prior=prior)
     t_first = time.perf_counter() - t0
 
     t_out, b_out = thesis_buffers(h, w), bl_buffers(h, w)
@@ -461,12 +467,12 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
         "thesis, 1 % zeros, reused": lambda: est("thesis", u, fz, out=t_out),
         "thesis numpy path, fresh": numpy_path(lambda: est("thesis", u, f)),
         "thesis numpy path, reused": numpy_path(lambda: est("thesis", u, f, out=t_out)),
-        "beer-lambert, fresh": lambda: est("beer-lambert", u, f, meta=meta),
-        "beer-lambert, reused": lambda: est("beer-lambert", u, f, meta=meta, out=b_out),
+        "beer-lambert, fresh": lambda: est("beer-lambert", u, f, prior=prior),
+        "beer-lambert, reused": lambda: est("beer-lambert", u, f, prior=prior, out=b_out),
         "beer-lambert numpy path, fresh": numpy_path(lambda: est("beer-lambert", u, f,
-                                                                 meta=meta)),
+                                                                 prior=prior)),
         "beer-lambert numpy path, reused": numpy_path(lambda: est("beer-lambert", u, f,
-                                                                  meta=meta, out=b_out)),
+                                                                  prior=prior, out=b_out)),
     }
     # the price of fresh outputs alone: allocate them and write each byte once
     for label, make in (("fresh thesis outputs: allocate + fill only", fresh_thesis_buffers),
@@ -508,13 +514,13 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     for a, key in zip(ref, THESIS_KEYS):   # the same numbers (math.log vs numpy's log: 1 ulp)
         assert np.allclose(a, got.maps[key], equal_nan=True, rtol=1e-12, atol=0), key
     ref_bl, t_loop_bl = best_of_3(lambda: beer_lambert_loop(uc, fc, s, pilot_m=pilot))
-    got_bl = colorshift.estimator.estimate("beer-lambert", uc, fc, meta=meta)
+    got_bl = colorshift.estimator.estimate("beer-lambert", uc, fc, prior=prior)
     agree = np.nanmax(np.abs(ref_bl - got_bl.maps["path_m"]))
     rows["thesis, literal loop (scaled)"] = {"median_ms": t_loop_thesis}
     rows["beer-lambert, literal loop (scaled)"] = {"median_ms": t_loop_bl}
 
     return {"rows": rows, "pinned": pinned, "allocator": allocator, "shape": [h, w],
-            "pair_seconds": t_pair,
+            "pair_seconds": t_pair, "prior_from_meta_ms": t_prior * 1e3,
             "jit": jit, "jit_first_call_ms": jit_ms,
             "beer_lambert_setup_ms": t_setup * 1e3, "beer_lambert_first_call_ms": t_first * 1e3,
             "loop_crop": list(CROP), "loop_scale": scale, "loop_beer_lambert_max_diff_m": agree,

@@ -565,7 +565,7 @@ def default_backend() -> EstimatorBackend:
     """The project's ``estimator`` package, imported only now."""
     try:
         import colorshift.estimator
-        fn = colorshift.estimator.estimate
+        from colorshift.validation.priors import estimate_pair as fn   # meta -> exact prior
         methods = tuple(colorshift.estimator.METHODS)
     except (ImportError, AttributeError) as exc:
         raise InputError(f"colorshift.estimator.estimate is not available ({exc}); the estimator branch is "

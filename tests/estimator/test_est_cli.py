@@ -95,6 +95,39 @@ def test_anchor_and_thesis_options(run_cli, tmp_path):
     assert s["sense"] == 1 and s["info"]["phi_per_m"]["green"] == 0.0331
 
 
+def test_the_prior_used_is_written_and_an_edited_one_is_used(run_cli, tmp_path):
+    """--meta writes out/prior.json; given back with --prior it gives the same maps; edited
+    (clearer water than the pair's), it gives other ones; a broken one is refused naming the field."""
+    p = pair(isp=LIN16, width=20, height=14)
+    u, f, m = _write_pair(tmp_path, p)
+    base = ["estimate", "--unfiltered", u, "--filtered", f, "--method", "beer-lambert",
+            "--no-figures", "--quiet"]
+    code, _, err = run_cli(*base, "--meta", m, "--out", tmp_path / "a")
+    assert code == 0, err
+    saved = tmp_path / "a" / "prior.json"
+    s = json.loads((tmp_path / "a" / "result.json").read_text())
+    assert "prior.json" in s["files"]
+    code, _, err = run_cli(*base, "--prior", saved, "--out", tmp_path / "b")
+    assert code == 0, err
+    a = eio.read_exr_maps(tmp_path / "a" / "maps.exr")["path_m"]
+    b = eio.read_exr_maps(tmp_path / "b" / "maps.exr")["path_m"]
+    np.testing.assert_array_equal(a, b)
+    edited = json.loads(saved.read_text())
+    edited["attenuation_per_m"] = [0.9 * c for c in edited["attenuation_per_m"]]
+    edited["absorption_per_m"] = [0.9 * c for c in edited["absorption_per_m"]]
+    (tmp_path / "edited.json").write_text(json.dumps(edited))
+    code, _, err = run_cli(*base, "--prior", tmp_path / "edited.json", "--out", tmp_path / "c")
+    assert code == 0, err
+    c = eio.read_exr_maps(tmp_path / "c" / "maps.exr")["path_m"]
+    assert np.nanmedian(c - a) > 0.3            # weaker attenuation: more water for the same shift
+    edited["sensitivity"] = edited["sensitivity"][:2]
+    (tmp_path / "broken.json").write_text(json.dumps(edited))
+    _errors_cleanly(run_cli, tmp_path, base[1:] + ["--prior", tmp_path / "broken.json", "--out",
+                                                   tmp_path / "d"], "prior field sensitivity")
+    _errors_cleanly(run_cli, tmp_path, base[1:] + ["--prior", saved, "--meta", m, "--out",
+                                                   tmp_path / "d"], "not both")
+
+
 def _errors_cleanly(run_cli, tmp_path, args, match):
     before = set(tmp_path.iterdir())
     code, out, err = run_cli("estimate", *args)

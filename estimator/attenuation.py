@@ -6,12 +6,13 @@ through Snell's window, the unfiltered (i = 0) and filtered (i = 1) values are::
 
     V_ik = sum_l W_ik(l) rho/pi [ cos_s E_w(l) e^{-c(l) P_s} + sum_q A_q L_q(l) e^{-c(l) P_q} ]
 
-where W_ik are the image weights (sensitivity x filter x dl, :func:`colorshift.radiometry.image_weights`,
-as the simulator's), c = a + b the beam attenuation (or a alone, ``attenuation="absorption"``),
-E_w the refracted beam's irradiance, cos_s the cosine between the surface normal and the sun,
-L_q the sky radiance seen through the window at angle theta_q and A_q its quadrature weight for
-the surface's tilt (the same closed form as the simulator's analytic model), and P_s, P_q the total paths surface -> point -> camera of the sun's
-and the sky's light. With the point at depth z and range r, P_s = z sec(theta_w) + r and
+where W_ik are the image weights (sensitivity x filter x dl,
+:func:`colorshift.radiometry.image_weights`, as the simulator's), c = a + b the beam attenuation
+(or a alone, ``attenuation="absorption"``), E_w the refracted beam's irradiance, cos_s the
+cosine between the surface normal and the sun, L_q the sky radiance seen through the window at
+angle theta_q and A_q its quadrature weight for the surface's tilt (the same closed form as the
+simulator's analytic model), and P_s, P_q the total paths surface -> point -> camera of the
+sun's and the sky's light. With the point at depth z and range r, P_s = z sec(theta_w) + r and
 P_q = z sec(theta_q) + r.
 
 Every one of these spectra and angles comes from the :class:`~colorshift.estimator.prior.OpticsPrior`

@@ -45,7 +45,8 @@ def _say(msg: str, quiet: bool):
               help="thesis: the 2017 MATLAB appendix exactly (relative maps red/green/blue/rgb). "
                    "beer-lambert: linear signal, exposure and per-channel effective attenuation "
                    "from the spectral model (path_m, m of water). absolute: range_m from the "
-                   "camera depth and optics (needs --meta), or from one known range (--anchor).")
+                   "camera depth and optics (needs --meta or --prior), or from one known range "
+                   "(--anchor).")
 @click.option("--meta", "meta_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="meta.json of the pair (camera, filter, water, sun, ISP, "
                                  "exposures): the estimator's optics prior is built from it, "

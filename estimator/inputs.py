@@ -191,8 +191,8 @@ class Calibration:
         if image.size and float(image.max()) > hi:
             raise InputError(f"the {name} image has values above {hi:g}, the largest a "
                              f"{self.bit_depth or 'float'}-bit processed image can hold; "
-                             "give the bit depth in meta['images'] or use kind='radiance' "
-                             "for linear camera RGB")
+                             "give the bit depth (bit_depth=, or the prior's bit_depths) or use "
+                             "kind='radiance' for linear camera RGB")
 
     def _encoded(self, values):
         v = np.asarray(values, dtype=np.float64)

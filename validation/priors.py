@@ -289,10 +289,10 @@ def _optics_prior(meta, overrides: dict) -> OpticsPrior:
     """The prior's optics (sensor, filter, water, daylight; geometry and calibration left at
     their defaults), cached on the meta entries they come from and the overrides: a sweep builds
     the same optics for every noise realisation."""
-    try:
+    try:       # objects among the overrides (a Filter, a Camera): not cached
         key = json.dumps({"meta": {k: meta.get(k) for k in ("camera", "filters", "water", "sun",
                                                             "sky", "illumination")},
-                          "overrides": overrides}, sort_keys=True, default=str)
+                          "overrides": overrides}, sort_keys=True)
     except (TypeError, ValueError):
         key = None
     hit = _OPTICS_CACHE.get(key) if key is not None else None

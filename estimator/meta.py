@@ -1,5 +1,4 @@
-"""Reading the render metadata (``meta.json``) that the estimators need, and writing it for
-analytic pairs.
+"""Reading the render metadata (``meta.json``) that the estimators need.
 
 The keys, as the renderer and the analytic pipeline write them::
 
@@ -12,9 +11,9 @@ The keys, as the renderer and the analytic pipeline write them::
     isp:     the ISPSettings fields (exposure, noise, full_well_electrons, ...)
     images:  unfiltered / filtered: exposure_scale, white_balance_gains, bit_depth, encoding
 
-Only what a method needs is read; a missing key is an :class:`InputError` naming it.
-:func:`build_meta` writes the same structure for a pair made with :mod:`colorshift.sim.analytic`, so the
-tests exercise the path real renders take.
+Only what a method needs is read; a missing key is an :class:`InputError` naming it. Every
+producer writes this structure through :func:`colorshift.sim.pair_metadata.pair_metadata`
+(schema: :mod:`colorshift.metadata`).
 """
 
 from __future__ import annotations
@@ -195,40 +194,3 @@ def calibrations(meta, *, dtype, kind: str | None = None, encoding: str | None =
             jpeg=bool(im.get("jpeg", isp.get("jpeg_quality") is not None)))
         out.append(cal.with_dtype(dtype))
     return out[0], out[1]
-
-
-# ---------------------------------------------------------------------------------------------
-# Writing meta for analytic pairs
-
-
-def build_meta(*, camera_name: str, filters, water, illum, camera_depth_m: float,
-               fov_deg: float, width: int, height: int, pitch_deg: float = 0.0,
-               azimuth_deg: float = 0.0, isp_settings=None, processed=None) -> dict:
-    """The meta dict the renderer writes, for a pair made with :mod:`colorshift.sim.analytic`.
-
-    ``water`` is a :class:`~colorshift.sim.water.body.WaterBody`, ``illum`` an
-    :class:`~colorshift.sim.light.illumination.Illumination`, ``isp_settings`` an
-    :class:`~colorshift.sim.camera.isp.ISPSettings` and ``processed`` a dict image name ("unfiltered",
-    "filtered") -> :class:`~colorshift.sim.camera.isp.ProcessedImage`.
-    """
-    p = illum.parameters or {}
-    meta = {
-        "camera": {"depth_m": float(camera_depth_m), "sensitivity": camera_name,
-                   "fov_deg": float(fov_deg), "fov_axis": "x", "width": int(width),
-                   "height": int(height), "pitch_deg": float(pitch_deg),
-                   "azimuth_deg": float(azimuth_deg)},
-        "filters": list(filters),
-        "water": {k: v for k, v in water.describe().items()
-                  if k in ("type", "temperature_c", "salinity_psu", "source", "parameters")},
-        "sun": {"zenith_deg": illum.sun_zenith_deg, "azimuth_deg": illum.sun_azimuth_deg,
-                "enabled": bool(p.get("sun_enabled", illum.has_sun)),
-                "cct_k": p.get("sun_cct_k"),
-                "irradiance_560_w_m2_nm": p.get("sun_irradiance_560_w_m2_nm")},
-        "sky": {"enabled": bool(p.get("sky_enabled", illum.has_sky)),
-                "radiance_560_w_m2_sr_nm": p.get("sky_radiance_560_w_m2_sr_nm")},
-    }
-    if isp_settings is not None:
-        meta["isp"] = isp_settings.describe()
-    if processed:
-        meta["images"] = {name: img.meta() for name, img in processed.items()}
-    return json.loads(json.dumps(meta))  # JSON-clean, as a reader of meta.json would see it

@@ -2,7 +2,7 @@
 
 :func:`scene_pair` renders any per-pixel geometry through :func:`colorshift.sim.analytic.linear_images`
 and, optionally, the ISP (:func:`colorshift.sim.camera.isp.process_pair`), and writes the meta dict the
-renderer would (:func:`colorshift.estimator.meta.build_meta`), so that tests and benchmarks go through the
+renderer would (:func:`colorshift.sim.pair_metadata.pair_metadata`), so that tests and benchmarks go through the
 same code path as real renders. :func:`plane_pair` is the common case: a Lambertian plane,
 slanted or square to the camera, its range computed by ray-plane intersection.
 """
@@ -63,7 +63,7 @@ def scene_pair(camera: Camera, *, range_m, normal, material=None, reflectance=0.
     from colorshift.sim.camera.sensitivities import camera as sensor
     from colorshift.sim.light.illumination import illumination
 
-    from colorshift.estimator.meta import build_meta
+    from colorshift.sim.pair_metadata import pair_metadata
 
     r = np.asarray(range_m, dtype=float)
     shape = (int(camera.height), int(camera.width))
@@ -94,10 +94,11 @@ def scene_pair(camera: Camera, *, range_m, normal, material=None, reflectance=0.
         u_img, f_img = pu.pixels, pf[fname].pixels
     else:
         u_img, f_img = lin["none"], lin[fname]
-    meta = build_meta(camera_name=camera_name, filters=[filter_name], water=body, illum=il,
-                      camera_depth_m=camera.depth_m, fov_deg=camera.fov_deg,
-                      width=camera.width, height=camera.height, pitch_deg=camera.pitch_deg,
-                      azimuth_deg=camera.azimuth_deg, isp_settings=isp, processed=processed)
+    meta = pair_metadata(sensitivity=camera_name, filters=[filter_name], water=body, illumination=il,
+                         depth_m=camera.depth_m, fov_deg=camera.fov_deg, width=camera.width,
+                         height=camera.height, pitch_deg=camera.pitch_deg, azimuth_deg=camera.azimuth_deg,
+                         isp=isp, isp_seed=None if isp is None else seed, images=processed,
+                         generator="colorshift.estimator.synthetic (analytic model)").to_json()
     sun_path = depth / np.cos(il.sun_water_angle_rad)
     nan = np.where(valid, 0.0, np.nan)
     truth = {"range_m": r0 + nan, "depth_m": depth + nan, "sun_path_m": sun_path + nan,

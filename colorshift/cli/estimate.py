@@ -93,7 +93,7 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
 
     import colorshift.estimator
     from colorshift.estimator import io as eio
-    from colorshift.estimator import meta as emeta
+    from colorshift.metadata import read_metadata
 
     anchor = _parse_anchor(anchor_text)
     if anchor is not None and method != "absolute":
@@ -110,7 +110,7 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, out_dir, coeffic
         raise InputError(f"the pair must share one format: unfiltered is {u_info['format']} "
                          f"({u_info['bit_depth'] or 'float'} bit), filtered {f_info['format']} "
                          f"({f_info['bit_depth'] or 'float'} bit)")
-    meta = emeta.load(meta_path) if meta_path is not None else None
+    meta = read_metadata(meta_path).to_json() if meta_path is not None else None
     options = {}
     if method == "thesis":
         options.update(coefficients=coefficients, sign=sign, crop=crop)

@@ -37,6 +37,8 @@ import numpy as np
 from colorshift.sim import imageio
 from colorshift.sim.camera.isp import process_pair
 from colorshift.errors import InputError
+from colorshift.metadata import PairMetadata, write_metadata
+from colorshift.sim.pair_metadata import pair_metadata
 from colorshift.sim.render.render import RenderResult
 
 SCHEMA = "colorshift.render/1"
@@ -81,48 +83,45 @@ def _drjit_threads() -> int | None:
         return None
 
 
-def build_meta(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int) -> dict:
+#: What the channels of ground_truth.exr are, for meta.json.
+GROUND_TRUTH = {"file": "ground_truth.exr",
+                "channels": ["range", "z", "depth", "sun_path", "path", "normal.X", "normal.Y", "normal.Z",
+                             "object_id", "material", "valid"],
+                "units": "m for range, z, depth, sun_path, path (means over the pixel's samples); "
+                         "unit vector for normal; object_id 1-based (legend: objects); material "
+                         "0-based (legend: materials), -1 = none; valid 1 where every sample "
+                         "hit the same object, else 0 and every map 0"}
+
+
+def render_metadata(result: RenderResult, isp_meta: dict[str, dict], isp_seed: int, *,
+                    filters: list[str] | None = None, timings: bool = True) -> PairMetadata:
+    """The metadata of a render (:func:`colorshift.sim.pair_metadata.pair_metadata`).
+
+    ``isp_meta``: image name ("none" and each filter) -> ``ProcessedImage.meta()``; ``filters``:
+    the filters to describe (default: every filter of the scene; the first is ``filtered``);
+    ``timings=False`` leaves the wall-clock timings out (they then go to a file of their own).
+    """
     r = result.resolved
     spec = r.spec
     cam = spec["camera"]
+    filters = list(cam["filters"] if filters is None else filters)
     legend = {}
     for i, o in enumerate(spec["objects"]):
         oid = str(o["object_id"] if o.get("object_id") is not None else i + 1)
         legend.setdefault(oid, {"kind": o["kind"], "name": o["name"]})
-    images = image_files(cam["filters"], bool(spec["isp"]["jpeg_quality"]))
-    for key, info in images.items():
-        info.update(isp_meta[info["filter"] if info["filter"] != "none" else "none"])
-    return {
-        "schema": SCHEMA,
-        "scene": spec,
-        "camera": {"depth_m": cam["depth_m"], "range_m": cam["range_m"], "pitch_deg": cam["pitch_deg"],
-                   "yaw_deg": cam["yaw_deg"], "azimuth_deg": cam["yaw_deg"], "fov_deg": cam["fov_deg"],
-                   "fov_axis": "x", "width": cam["width"],
-                   "height": cam["height"], "sensitivity": cam["sensitivity"],
-                   "origin_m": r.pose.origin.tolist(), "forward": r.pose.forward.tolist(), "up": r.pose.up.tolist()},
-        "filters": list(cam["filters"]),
-        "water": r.water.describe(),
-        "sun": {"enabled": spec["sun"]["enabled"], "zenith_deg": spec["sun"]["zenith_deg"],
-                "azimuth_deg": spec["sun"]["azimuth_deg"], "cct_k": spec["sun"]["cct_k"],
-                "irradiance_560_w_m2_nm": spec["sun"]["irradiance_560_w_m2_nm"]},
-        "sky": {"enabled": spec["sky"]["enabled"], "radiance_560_w_m2_sr_nm": spec["sky"]["radiance_560_w_m2_sr_nm"]},
-        "illumination": r.illumination.describe(),
-        "isp": {**r.isp.describe(), "seed": isp_seed},
-        "images": images,
-        "ground_truth": {"file": "ground_truth.exr", "channels": ["range", "z", "depth", "sun_path", "path",
-                                                                   "normal.X", "normal.Y", "normal.Z",
-                                                                   "object_id", "material", "valid"],
-                         "units": "m for range, z, depth, sun_path, path (means over the pixel's samples); "
-                                  "unit vector for normal; object_id 1-based (legend: objects); material "
-                                  "0-based (legend: materials), -1 = none; valid 1 where every sample "
-                                  "hit the same object, else 0 and every map 0"},
-        "objects": legend,
-        "materials": list(r.material_names),
-        "render": {"integrator": result.integrator, "variant": result.variant, "spp": result.spp,
-                   "seed": result.seed, "passes": result.passes},
-        "timings_s": result.timings_s,
-        "versions": versions(),
-    }
+    images = image_files(filters, bool(spec["isp"]["jpeg_quality"]))
+    for info in images.values():
+        info.update(isp_meta[info["filter"]])
+    return pair_metadata(
+        schema=SCHEMA, scene=spec, sensitivity=cam["sensitivity"], filters=filters, water=r.water,
+        illumination=r.illumination, depth_m=cam["depth_m"], range_m=cam["range_m"], pitch_deg=cam["pitch_deg"],
+        yaw_deg=cam["yaw_deg"], azimuth_deg=cam["yaw_deg"], fov_deg=cam["fov_deg"], fov_axis="x",
+        width=cam["width"], height=cam["height"], origin_m=r.pose.origin, forward=r.pose.forward, up=r.pose.up,
+        isp=r.isp, isp_seed=isp_seed, images=images, ground_truth=GROUND_TRUTH, objects=legend,
+        materials=r.material_names,
+        render={"integrator": result.integrator, "variant": result.variant, "spp": result.spp,
+                "seed": result.seed, "passes": result.passes},
+        timings_s=result.timings_s if timings else None, versions=versions())
 
 
 def process(result: RenderResult):
@@ -153,22 +152,22 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timi
         raise InputError(f"output folder {out} exists and is not empty; choose another or pass --overwrite")
     out.parent.mkdir(parents=True, exist_ok=True)
     processed, isp_meta, isp_seed = process(result)
-    meta = build_meta(result, isp_meta, isp_seed)
+    meta = render_metadata(result, isp_meta, isp_seed, timings=timings_file is None)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
-        for key, info in meta["images"].items():
-            name = info["filter"]
-            imageio.write_exr_rgb(tmp / info["linear_file"], result.linear[name])
+        for info in meta.images.values():
+            name = info.filter
+            imageio.write_exr_rgb(tmp / info.linear_file, result.linear[name])
             img = processed[name]
             if img.jpeg_bytes is not None:
-                imageio.write_bytes(tmp / info["file"], img.jpeg_bytes)
+                imageio.write_bytes(tmp / info.file, img.jpeg_bytes)
             else:
-                imageio.write_png(tmp / info["file"], np.asarray(img.pixels))
+                imageio.write_png(tmp / info.file, np.asarray(img.pixels))
         imageio.write_exr(tmp / "ground_truth.exr", result.ground_truth)
         if timings_file is not None:
-            timings = {"timings_s": meta.pop("timings_s"), "host": host_facts()}
+            timings = {"timings_s": result.timings_s, "host": host_facts()}
             (tmp / timings_file).write_text(json.dumps(timings, indent=2, default=_json_default))
-        (tmp / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+        write_metadata(tmp / "meta.json", meta)
         if before_commit is not None:
             before_commit(tmp)
         if out.exists():

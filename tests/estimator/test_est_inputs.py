@@ -8,7 +8,6 @@ import pytest
 from conftest import pair
 
 import colorshift.estimator
-from colorshift.estimator.meta import build_meta, illumination_from_meta, water_from_meta
 from colorshift.errors import InputError
 
 GOOD = np.full((4, 5, 3), 100, np.uint8)
@@ -86,25 +85,6 @@ def test_values_a_calibration_cannot_produce_are_refused():
     with pytest.raises(InputError, match="says 5x4 pixels"):
         colorshift.estimator.estimate("absolute", GOOD[:, :4], GOOD[:, :4], meta=meta,
                            exposure_scales=(1.0, 1.0))
-
-
-def test_meta_round_trip_rebuilds_the_optics():
-    """build_meta -> water_from_meta / illumination_from_meta give back the same optics."""
-    from colorshift.sim.light.illumination import illumination
-    from colorshift.sim.water import water_body
-
-    for w in (water_body("IB", temperature_c=27.55, salinity_psu=34.6).without_scattering(),
-              water_body("custom", chlorophyll_mg_m3=0.5, cdom_a440_per_m=0.05),
-              water_body("pure", salinity_psu=0.0)):
-        il = illumination(sun_zenith_deg=40.0, sun_azimuth_deg=90.0, sky_enabled=False)
-        meta = build_meta(camera_name="Nikon 5100 (NPL)", filters=["flip4-deep"], water=w,
-                          illum=il, camera_depth_m=3.0, fov_deg=60.0, width=4, height=3)
-        w2 = water_from_meta(meta, method="test")
-        np.testing.assert_allclose(w2.attenuation_per_m, w.attenuation_per_m, rtol=1e-12)
-        il2 = illumination_from_meta(meta, method="test")
-        np.testing.assert_allclose(il2.sun_underwater_irradiance_w_m2_nm,
-                                   il.sun_underwater_irradiance_w_m2_nm, rtol=1e-12)
-        assert not il2.has_sky
 
 
 def test_importing_estimator_leaves_mitsuba_and_drjit_out():

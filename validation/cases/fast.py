@@ -185,35 +185,24 @@ class FastCase:
 
     def meta(self, *, realisation: int = 0, filter: str | None = None) -> dict:
         """``meta.json`` content (the renderer's keys) for one realisation and filter."""
+        from colorshift.sim.pair_metadata import pair_metadata
+
         p = self.params
         name = self._filter(filter)
         u, f = self.pair(realisation=realisation, filter=name)
-
-        def img(im: ProcessedImage) -> dict:
-            return {"exposure_scale": im.exposure_scale, "white_balance_gains": list(im.white_balance_gains),
-                    "bit_depth": im.bit_depth, "encoding": im.encoding,
-                    "clipped_fraction": im.clipped_fraction, "jpeg": im.jpeg_bytes is not None}
-
-        return {
-            "generator": "colorshift.validation.cases.fast (analytic model, no Mitsuba)",
-            "camera": {"depth_m": p.depth_m, "range_m": p.range_m, "fov_deg": p.fov_deg,
-                       "width": p.width, "height": p.height, "pitch_deg": p.pitch_deg,
-                       "sensitivity": p.camera},
-            "filters": [name],
-            "water": {"type": p.water, "temperature_c": p.temperature_c,
-                      "salinity_psu": p.salinity_psu, "source": self.water_description["source"],
-                      "parameters": self.water_description["parameters"],
-                      "scattering": p.scattering},
-            "sun": {"zenith_deg": p.sun_zenith_deg, "azimuth_deg": p.sun_azimuth_deg,
-                    "enabled": p.sun_enabled},
-            "sky": {"enabled": p.sky_enabled, "radiance_560_w_m2_sr_nm": p.sky_radiance_560_w_m2_sr_nm},
-            "isp": p.isp.describe(),
-            "images": {"unfiltered": img(u), "filtered": img(f)},
-            "seed": self.realisations[realisation].seed,
-            "scene": {"wall_yaw_deg": p.wall_yaw_deg, "relief": p.relief, "bottom": p.bottom,
-                      "camera_height_m": p.camera_height_m, "texture_seed": p.texture_seed,
-                      "materials": list(MATERIALS)},
-        }
+        water = _water(p.water, float(p.temperature_c), float(p.salinity_psu), p.water_source, p.scattering,
+                       tuple(sorted(p.water_constituents.items())))          # cached: the case's own
+        illum = _illumination(float(p.sun_zenith_deg), float(p.sun_azimuth_deg), p.sun_enabled,
+                              p.sky_enabled, float(p.sky_radiance_560_w_m2_sr_nm))
+        return pair_metadata(
+            generator="colorshift.validation.cases.fast (analytic model, no Mitsuba)",
+            sensitivity=p.camera, filters=[name], water=water, illumination=illum, depth_m=p.depth_m,
+            range_m=p.range_m, fov_deg=p.fov_deg, width=p.width, height=p.height, pitch_deg=p.pitch_deg,
+            isp=p.isp, isp_seed=self.realisations[realisation].seed, images={"unfiltered": u, "filtered": f},
+            seed=self.realisations[realisation].seed,
+            scene={"wall_yaw_deg": p.wall_yaw_deg, "relief": p.relief, "bottom": p.bottom,
+                   "camera_height_m": p.camera_height_m, "texture_seed": p.texture_seed,
+                   "materials": list(MATERIALS)}).to_json()
 
 
 # --- geometry -------------------------------------------------------------------------------

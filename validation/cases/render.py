@@ -126,7 +126,7 @@ def render_case(case, *, params: fc.FastCaseParams | None, spp: int, integrator:
     overridden). Noise realisation i uses seed SeedSequence([case.seed, i]).
     """
     from colorshift.sim.camera.isp import process_pair
-    from colorshift.sim.render.output import build_meta
+    from colorshift.sim.render.output import render_metadata
     from colorshift.sim.render.render import render
     from colorshift.sim.scene.resolve import resolve
     from colorshift.sim.scene.spec import check_scene_dict, load_scene
@@ -152,12 +152,7 @@ def render_case(case, *, params: fc.FastCaseParams | None, spp: int, integrator:
         s = int(np.random.SeedSequence([int(case.seed), i]).generate_state(1)[0])
         u, fs = process_pair(result.linear["none"], {filt: result.linear[filt]}, resolved.isp, seed=s)
         isp_meta = {"none": u.meta(), filt: fs[filt].meta()}
-        for name in resolved.responses.image_names[2:]:
-            isp_meta[name] = isp_meta[filt]  # only the first filter is processed for the sweep
-        meta = build_meta(result, isp_meta, s)
-        meta["filters"] = [filt]
-        meta["images"] = {"unfiltered": {**meta["images"]["unfiltered"]},
-                          "filtered": {**meta["images"]["filtered"]}}
+        meta = render_metadata(result, isp_meta, s, filters=[filt]).to_json()  # the sweep's one filter
         reals.append((u, fs[filt], meta))
     gt = result.ground_truth
     valid = gt["valid"] == 1.0

@@ -52,7 +52,7 @@ class Sample:
     path: Path                              # the sample's folder
     params: dict                            # values of the spec's [grid] and [random] keys
     seeds: dict                             # root, spawn_key, render, isp
-    meta: dict                              # meta.json: resolved scene, camera, ISP per image, ...
+    meta: dict                              # meta.json (checked, colorshift.metadata): scene, camera, ISP per image, ...
     row: dict                               # the manifest row
     linear: dict[str, np.ndarray]           # "unfiltered", "filtered", "filtered-<f>" -> H x W x 3 float32
     images: dict[str, np.ndarray]           # same keys -> H x W x 3 uint8 or uint16 (after the ISP)
@@ -61,6 +61,13 @@ class Sample:
     @property
     def scene(self) -> dict:
         return self.meta["scene"]
+
+    @property
+    def metadata(self):
+        """``meta`` typed: a :class:`colorshift.metadata.PairMetadata`."""
+        from colorshift.metadata import PairMetadata
+
+        return PairMetadata.from_json(self.meta, source=f"{self.path}/meta.json")
 
 
 class Dataset:
@@ -83,6 +90,7 @@ class Dataset:
             yield self[i]
 
     def __getitem__(self, index: int) -> Sample:
+        from colorshift.metadata import read_metadata
         from colorshift.sim import imageio
 
         if not -len(self.rows) <= index < len(self.rows):
@@ -90,9 +98,9 @@ class Dataset:
         row = self.rows[index]
         folder = self.root / row["dir"]
         try:
-            meta = json.loads((folder / "meta.json").read_text())
+            meta = read_metadata(folder / "meta.json").to_json()
             record = json.loads((folder / "sample.json").read_text())
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError) as exc:   # InputError is a ValueError: a bad meta.json names its field
             raise InputError(f"cannot read sample {row['sample_id']} in {folder}: {exc} "
                              "(`colorshift dataset verify` lists every problem)") from None
         linear, images, truth = {}, {}, {}

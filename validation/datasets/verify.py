@@ -6,7 +6,8 @@ Checks, each failure one :class:`Problem` naming the file:
   readable and in agreement, one row per sample (indices 0 to n-1), no leftover temporary
   folders of a killed run, no sample folder or file the manifest does not list;
 * every listed file: present, the size and sha256 of the manifest;
-* readability and shapes: JSON files parse, ``sample.json`` agrees with the manifest, EXR and
+* readability and shapes: JSON files parse, ``meta.json`` passes :mod:`colorshift.metadata`'s checks
+  (the field at fault named), ``sample.json`` agrees with the manifest, EXR and
   PNG/JPEG files decode, linear images and processed images are height x width x 3 (of the
   manifest), processed pixels have the dtype of the ISP's bit depth, ``ground_truth.exr`` has
   exactly the maps of :data:`~colorshift.validation.datasets.manifest.GROUND_TRUTH_MAPS`;
@@ -158,11 +159,25 @@ def _read_json(p: Path, where: str, problems: list):
         return None
 
 
+def _read_meta(p: Path, where: str, problems: list) -> dict | None:
+    """meta.json checked against :mod:`colorshift.metadata`; a bad field is a Problem naming it."""
+    from colorshift.metadata import PairMetadata
+
+    data = _read_json(p, where, problems)
+    if data is None:
+        return None
+    try:
+        return PairMetadata.from_json(data, source=where).to_json()
+    except InputError as exc:
+        problems.append(Problem(where, str(exc).removeprefix(f"{where}: ")))
+        return None
+
+
 def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: list) -> None:
     from colorshift.sim import imageio
 
     h, w = int(row["height"]), int(row["width"])
-    meta = _read_json(folder / "meta.json", f"{rel}/meta.json", problems) if (folder / "meta.json").is_file() else None
+    meta = _read_meta(folder / "meta.json", f"{rel}/meta.json", problems) if (folder / "meta.json").is_file() else None
     sample = _read_json(folder / SAMPLE_JSON, f"{rel}/{SAMPLE_JSON}", problems) \
         if (folder / SAMPLE_JSON).is_file() else None
     if sample is not None:

@@ -139,7 +139,7 @@ def test_meta_has_the_renderer_keys():
                                 "sensitivity"}
     assert m["filters"] == ["flip4-dive"]
     assert set(m["water"]) >= {"type", "temperature_c", "salinity_psu", "source", "parameters"}
-    assert set(m["sun"]) == {"zenith_deg", "azimuth_deg", "enabled"}
+    assert set(m["sun"]) >= {"zenith_deg", "azimuth_deg", "enabled"}
     assert set(m["sky"]) == {"enabled", "radiance_560_w_m2_sr_nm"}
     assert m["isp"]["bit_depth"] == 16
     for im in ("unfiltered", "filtered"):

@@ -172,3 +172,10 @@ def test_the_schema_package_imports_nothing_of_sim_estimator_or_validation():
             "print(bad); sys.exit(1 if bad else 0)\n")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_the_field_tables_of_the_docs_are_the_generated_ones():
+    from colorshift.metadata.docs import field_tables
+
+    page = (ROOT / "docs" / "metadata.md").read_text()
+    assert field_tables() in page, "regenerate the tables: python -m colorshift.metadata --markdown"

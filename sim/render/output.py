@@ -12,6 +12,7 @@ Files (``<f>`` for each filter; the first filter's images are also ``filtered.*`
 ``filtered.png``            above 8 bits); ``filtered-<f>.png`` each filter
 ``ground_truth.exr``        range, z, depth, sun_path, path (m), normal.X/Y/Z, object_id, valid
 ``meta.json``               resolved scene, seeds, versions, variant, timings, ISP per image
+                            (:mod:`colorshift.metadata`, written by :func:`render_metadata`)
 ==========================  =========================================================
 
 ``write_render(..., timings_file="timing.json")`` moves the wall-clock timings (and facts about

@@ -132,7 +132,9 @@ def make_pair(seed: int = 0):
     """(unfiltered, filtered, meta) at 1920 x 1080: see the module docstring."""
     from PIL import Image
 
+    from colorshift import pinhole
     from colorshift.estimator.synthetic import plane_pair
+    from colorshift.metadata import PairMetadata
     from colorshift.sim.camera.isp import ISPSettings, process_pair
 
     small = plane_pair(camera_depth_m=8.3, distance_m=2.0, yaw_deg=25.0, width=WIDTH // 4,
@@ -147,10 +149,13 @@ def make_pair(seed: int = 0):
     lin = {n: up(small.linear[n]) for n in names}
     isp = ISPSettings(exposure="auto", noise=True, bit_depth=8, jpeg_quality=90)
     pu, pf = process_pair(lin[names[0]], {names[1]: lin[names[1]]}, isp, seed=seed)
-    meta = dict(small.meta)
-    meta["camera"] = dict(meta["camera"], width=WIDTH, height=HEIGHT)
-    meta["isp"] = isp.describe()
+    meta = dict(small.meta)   # the small pair's, scaled up: same fov, so K follows the new size
+    cam = meta["camera"]
+    meta["camera"] = dict(cam, width=WIDTH, height=HEIGHT, K=pinhole.intrinsics(
+        width=WIDTH, height=HEIGHT, fov_deg=cam["fov_deg"], fov_axis=cam["fov_axis"]).tolist())
+    meta["isp"] = {**isp.describe(), "seed": seed}
     meta["images"] = {"unfiltered": pu.meta(), "filtered": pf[names[1]].meta()}
+    meta = PairMetadata.from_json(meta, source="bench_estimators.make_pair").to_json()   # the schema's checks
     return pu.pixels, pf[names[1]].pixels, meta
 
 

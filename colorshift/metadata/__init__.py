@@ -67,7 +67,7 @@ class PairMetadata:
     sky: Sky = F("section", "the sky", section=Sky, required=True)
     illumination: Illumination = F("section", "the light as computed", section=Illumination)
     isp: Isp = F("section", "the camera pipeline", section=Isp)
-    images: dict = F("sections", "per image name (unfiltered, filtered, filtered-<f>)", section=Image)
+    images: dict = F("sections", "per image name (unfiltered, filtered, filtered-FILTER)", section=Image)
     ground_truth: GroundTruth = F("section", "the ground-truth file", section=GroundTruth)
     objects: dict = F("sections", "object_id (a whole number >= 1, as a string) -> what it is",
                       section=ObjectLegend)

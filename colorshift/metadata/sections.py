@@ -41,8 +41,8 @@ class Camera:
     origin_m: tuple = F("vector", "camera centre in the world", unit="m", size=3)
     forward: tuple = F("vector", "unit optical axis in the world", size=3)
     up: tuple = F("vector", "unit up vector of the image in the world", size=3)
-    K: tuple = F("matrix", "3 x 3 intrinsics (pixels; principal point at the image centre)", size=(3, 3))
-    camera_to_world: tuple = F("matrix", "4 x 4 camera-to-world pose, OpenCV camera axes, metres",
+    K: tuple = F("matrix", "3 x 3 intrinsics, principal point at the image centre", unit="px", size=(3, 3))
+    camera_to_world: tuple = F("matrix", "4 x 4 camera-to-world pose, OpenCV camera axes", unit="m",
                                size=(4, 4))
 
 

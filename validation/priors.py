@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 
@@ -104,19 +103,11 @@ def _num(table, key: str, default):
 
 
 def load_meta(path) -> dict:
-    """Read ``meta.json``; every problem is one clear error."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read meta file {p}: {exc.strerror or exc}") from None
-    try:
-        meta = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"meta file {p} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
-    if not isinstance(meta, dict):
-        raise InputError(f"meta file {p} must hold a JSON object, not {type(meta).__name__}")
-    return meta
+    """Read and check ``meta.json`` against the pair-metadata schema (:func:`colorshift.metadata.read_metadata`);
+    every problem is one clear error naming the file and the field. Returns the JSON layout as a dict."""
+    from colorshift.metadata import read_metadata
+
+    return read_metadata(path).to_json()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -35,7 +35,7 @@ from colorshift.errors import InputError, suggest
 from colorshift.estimator.prior import OpticsPrior
 from colorshift.estimator.result import EstimateResult
 
-METHODS = ("thesis", "beer-lambert", "absolute")
+from .options import METHODS
 
 __all__ = ["METHODS", "EstimateResult", "InputError", "OpticsPrior", "estimate", "get_method"]
 

@@ -38,7 +38,7 @@ from colorshift.estimator.inputs import CHANNELS, OK, REASONS, check_pair
 from colorshift.estimator.prior import require as require_prior
 from colorshift.estimator.result import EstimateResult
 
-MODES = ("physics", "anchor")
+from .options import ABSOLUTE_MODES as MODES
 DZ_STEP = 0.01          # ray elevation (sine) grid of the range tables
 
 

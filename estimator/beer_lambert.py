@@ -56,7 +56,7 @@ from colorshift.estimator.prior import require as require_prior
 from colorshift.estimator.result import EstimateResult
 
 MAP_KEYS = ("path_m", "path_sigma_m", "path_red_m", "path_green_m", "path_blue_m")
-NORMALS = ("auto", "camera-axis", "up")
+from .options import NORMALS
 
 
 # ---------------------------------------------------------------------------------------------

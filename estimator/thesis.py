@@ -67,8 +67,7 @@ from colorshift.errors import InputError, check_choice
 from colorshift.estimator import _kernels
 from colorshift.estimator.inputs import CHANNELS, check_pair, given_buffer
 
-COEFFICIENTS = ("appendix", "table3", "corrected")
-SIGNS = ("appendix", "equation")
+from .options import THESIS_COEFFICIENTS as COEFFICIENTS, THESIS_SIGNS as SIGNS
 MAP_KEYS = ("red", "green", "blue", "rgb")
 
 

@@ -11,8 +11,8 @@ from pathlib import Path
 import click
 
 from colorshift.errors import InputError
+from colorshift.estimator.options import METHODS, NORMALS, THESIS_COEFFICIENTS, THESIS_SIGNS
 
-METHOD_CHOICES = ("thesis", "beer-lambert", "absolute")
 
 
 def _parse_anchor(text):
@@ -41,7 +41,7 @@ def _say(msg: str, quiet: bool):
 @click.option("--filtered", "filtered_path", required=True,
               type=click.Path(dir_okay=False, path_type=Path),
               help="The image taken through the red filter, same format and size.")
-@click.option("--method", "method", required=True, type=click.Choice(METHOD_CHOICES),
+@click.option("--method", "method", required=True, type=click.Choice(METHODS),
               help="thesis: the 2017 MATLAB appendix exactly (relative maps red/green/blue/rgb). "
                    "beer-lambert: linear signal, exposure and per-channel effective attenuation "
                    "from the spectral model (path_m, m of water). absolute: range_m from the "
@@ -63,12 +63,12 @@ def _say(msg: str, quiet: bool):
                    "give it back with --prior) and figures/*.png. Written to a temporary folder first and "
                    "renamed at the end, so nothing is left half-written.")
 @click.option("--coefficients", default="appendix", show_default=True,
-              type=click.Choice(["appendix", "table3", "corrected"]),
+              type=click.Choice(THESIS_COEFFICIENTS),
               help="thesis only: phi per channel, as the appendix uses them, as Table 3 prints "
                    "them, or the absorption of the prior's water (corrected; needs --meta or "
                    "--prior).")
 @click.option("--sign", default="appendix", show_default=True,
-              type=click.Choice(["appendix", "equation"]),
+              type=click.Choice(THESIS_SIGNS),
               help="thesis only: log(F/U)/(-phi) as the appendix computes it, or eq. 3.2.")
 @click.option("--crop", is_flag=True, default=False,
               help="Cut the filtered image to the unfiltered one's size from the top-left corner "
@@ -80,7 +80,7 @@ def _say(msg: str, quiet: bool):
               help="beer-lambert/absolute: pixel-channels with a signal-to-noise ratio below "
                    "this in either image are masked.")
 @click.option("--normal", default="auto", show_default=True,
-              type=click.Choice(["auto", "camera-axis", "up"]),
+              type=click.Choice(NORMALS),
               help="beer-lambert/absolute: surface orientation assumed for the sun/sky balance "
                    "(auto: square to the camera's optical axis).")
 @click.option("--segment", is_flag=True, default=False,

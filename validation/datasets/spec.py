@@ -33,7 +33,6 @@ the draws of the others unchanged.
 from __future__ import annotations
 
 import copy
-import difflib
 import hashlib
 import itertools
 import json
@@ -46,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from colorshift.errors import InputError
+from colorshift.errors import InputError, suggest
 from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Key, apply_override, check_scene_dict
 
 TOP_KEYS = ("name", "description", "scene", "seed", "samples_per_point", "set", "grid", "random")
@@ -148,11 +147,6 @@ class SamplePlan:
 
 # --- reading and checking -----------------------------------------------------------------------
 
-def _suggest(name: str, valid) -> str:
-    close = difflib.get_close_matches(str(name), [str(v) for v in valid], n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
 def _flatten(table: dict, where: str, *, is_leaf=lambda v: False) -> dict:
     """``{"camera": {"depth_m": 5}}`` and ``{"camera.depth_m": 5}`` both -> ``{"camera.depth_m": 5}``."""
     out: dict = {}
@@ -202,12 +196,12 @@ def scene_key(path: str, base_raw: dict, where: str) -> Key:
         kind = objs[n].get("kind")
         schema = {**_OBJECT_COMMON, **OBJECT_SCHEMAS.get(kind, {})}
         if parts[2] not in schema:
-            raise InputError(f"dataset spec [{where}]: unknown key {path}{_suggest(parts[2], schema)}; "
+            raise InputError(f"dataset spec [{where}]: unknown key {path}{suggest(parts[2], schema)}; "
                              f"keys of a {kind}: {', '.join(schema)}")
         return schema[parts[2]]
     if len(parts) == 2 and parts[0] in SCHEMA and parts[1] in SCHEMA[parts[0]]:
         return SCHEMA[parts[0]][parts[1]]
-    raise InputError(f"dataset spec [{where}]: unknown key {path}{_suggest(path, _all_keys(base_raw))}{see}")
+    raise InputError(f"dataset spec [{where}]: unknown key {path}{suggest(path, _all_keys(base_raw))}{see}")
 
 
 def _number(x) -> bool:
@@ -225,7 +219,7 @@ def _random_key(path: str, table: dict, key: Key) -> RandomKey:
     names = [k for k in table if k in DISTRIBUTIONS]
     extra = [k for k in table if k not in DISTRIBUTIONS and k != "weights"]
     if extra:
-        raise InputError(f"dataset spec [random] {path}: unknown entry {extra[0]!r}{_suggest(extra[0], DISTRIBUTIONS)}; "
+        raise InputError(f"dataset spec [random] {path}: unknown entry {extra[0]!r}{suggest(extra[0], DISTRIBUTIONS)}; "
                          f"a distribution is one of {', '.join(DISTRIBUTIONS)} (choice may add weights)")
     if len(names) != 1:
         raise InputError(f"dataset spec [random] {path} must name exactly one distribution of "
@@ -292,7 +286,7 @@ def parse_dataset_spec(raw: dict, *, path: Path, seed: int | None = None) -> Dat
     raw = json.loads(json.dumps(raw, default=str))      # a private plain copy (TOML dates become strings)
     unknown = [k for k in raw if k not in TOP_KEYS]
     if unknown:
-        raise InputError(f"unknown key {unknown[0]!r} in the dataset spec{_suggest(unknown[0], TOP_KEYS)}; "
+        raise InputError(f"unknown key {unknown[0]!r} in the dataset spec{suggest(unknown[0], TOP_KEYS)}; "
                          f"allowed: {', '.join(TOP_KEYS)}")
     for k in ("scene", "seed"):
         if k not in raw:

@@ -31,7 +31,7 @@ def demo(out_dir, quick):
     from colorshift.sim.scene.spec import load_scene
 
     from colorshift import scenes_dir
-    from colorshift.validation.sweeps.sweep import load_spec, run_sweep
+    from colorshift.validation.sweeps import load_spec, run_sweep
     from colorshift.validation.cases.thesis import table
     from colorshift.cli.estimate import estimate
 

@@ -30,7 +30,7 @@ def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_re
     from colorshift.errors import InputError
 
     from colorshift.validation import reference as ref
-    from colorshift.validation.sweeps.sweep import load_spec, run_sweep
+    from colorshift.validation.sweeps import load_spec, run_sweep
     from colorshift.validation.cases.thesis import is_thesis_sweep, table
 
     spec = load_spec(sweep)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from colorshift.validation import reference
-from colorshift.validation.sweeps.sweep import EstimatorBackend, default_backend, load_spec, run_sweep
+from colorshift.validation.sweeps import EstimatorBackend, default_backend, load_spec, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from colorshift.errors import InputError
-from colorshift.validation.sweeps import sweep as sw
+from colorshift.validation import sweeps as sw
 from colorshift.validation.report.html import SECTIONS, write_report
 
 HERE = Path(__file__).parent

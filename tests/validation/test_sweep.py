@@ -1,4 +1,4 @@
-"""colorshift.validation.cases.fast and colorshift.validation.sweeps.sweep: geometry, determinism, spec checks, resume.
+"""colorshift.validation.cases.fast and colorshift.validation.sweeps: geometry, determinism, spec checks, resume.
 
 The estimators here are TEST DOUBLES, not estimators: they read the ground truth back from the
 case's meta data (by re-tracing the fast scene) and return it with seeded noise, reversed, or
@@ -26,7 +26,7 @@ import pytest
 from colorshift.sim.camera.isp import ISPSettings
 from colorshift.errors import InputError
 from colorshift.sim.light.surface import refracted_sun
-from colorshift.validation.sweeps import sweep as sw
+from colorshift.validation import sweeps as sw
 from colorshift.validation.cases.fast import (FastCaseParams, MATERIALS, camera_rays, fast_case,
                                    reflectance_spectra, trace)
 from colorshift.files import read_csv
@@ -610,7 +610,7 @@ def test_a_killed_process_resumes(tmp_path):
     spec = _spec(tmp_path, SPEC_TEXT.replace("[3.0, 8.0]", "[3.0, 5.0, 8.0, 10.0]"))
     script = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
               "import time, test_sweep as t\n"
-              "from validation import sweep as sw\n"
+              "from colorshift.validation import sweeps as sw\n"
               "def slow(*a, **k):\n    time.sleep(0.05)\n    return t.double_estimate(*a, **k)\n"
               "b = sw.EstimatorBackend(slow, t.DOUBLES.methods, 'test doubles')\n"
               f"sw.run_sweep({str(spec)!r}, sys.argv[1], quiet=True, estimate=b)\n")

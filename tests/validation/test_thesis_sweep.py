@@ -30,7 +30,7 @@ def test_thesis_sweep_prints_the_five_case_table(run_cli, tmp_path):
 
 def test_scene_cases_refuse_fast_geometry_keys(tmp_path):
     from colorshift.errors import InputError
-    from colorshift.validation.sweeps.sweep import load_spec
+    from colorshift.validation.sweeps import load_spec
 
     (tmp_path / "s.toml").write_text(f'fast = false\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n'
                                      '[case]\nwall_yaw_deg = 10.0\n')
@@ -46,7 +46,7 @@ def test_scene_case_seeds_do_not_depend_on_where_the_files_lie(tmp_path):
     # clone lies elsewhere: neither may change a case's identity or its noise seed.
     import shutil
 
-    from colorshift.validation.sweeps.sweep import expand, load_spec
+    from colorshift.validation.sweeps import expand, load_spec
 
     def cases(spec_dir: Path, scene_ref: str):
         spec_dir.mkdir(parents=True, exist_ok=True)

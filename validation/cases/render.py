@@ -7,9 +7,10 @@ sandy bottom as :func:`colorshift.validation.cases.fast.trace`, so that a sweep 
 ``fast = true`` (analytic, no shadows, no scattered light) and ``fast = false`` (rendered: cast
 shadows, interreflection, in-scattered light; with ``volpathmis``, all orders of scattering).
 
-:class:`RenderCaseRunner` renders a case and hands the sweep the same :class:`CaseData` the fast
-runner does: the linear pair, K noise realisations of the camera pipeline, ground truth from
-the render's own rays, and the render's meta.
+:func:`render_case` renders a case and returns the pieces of the sweep's
+:class:`colorshift.validation.sweeps.runners.CaseData` (as the fast runner does): the linear pair, K
+noise realisations of the camera pipeline, ground truth from the render's own rays, and the
+render's meta.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ Sections (each an ``<h2>`` with the ``id`` given):
 ``channels``       the per-channel comparison of the thesis's Fig. 35
 ``results``        medians per method and setting
 
-:func:`write_report` is called at the end of :func:`colorshift.validation.sweeps.sweep.run_sweep`; it can be
+:func:`write_report` is called at the end of :func:`colorshift.validation.sweeps.run_sweep`; it can be
 rerun on a finished directory.
 """
 

@@ -266,7 +266,7 @@ def _as_float(x) -> float:
 
 
 def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
-               criteria: Sequence[tuple[str, float | None]], path_key: str = "path_m",
+               criteria: Sequence[tuple[str, float | None]], path_key: str = "depth_plus_range_m",
                aggregate: str = "median", fit: str = "isotonic") -> list[dict]:
     """D_max rows for every setting (distinct values of ``setting_keys``) and criterion.
 

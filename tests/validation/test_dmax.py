@@ -108,7 +108,7 @@ def test_dmax_table_groups_settings_and_writes_the_threshold(tmp_path):
     rows = []
     for water, k in (("I", 0.05), ("3C", 0.3)):
         for p in (3.0, 6.0, 9.0, 12.0, 15.0):
-            rows.append({"water": water, "method": "thesis", "path_m": p,
+            rows.append({"water": water, "method": "thesis", "depth_plus_range_m": p,
                          "spearman": 1.0 - k * p, "resolution_m": 0.01 * math.exp(k * p * 2)})
     out = dmax_table(rows, setting_keys=["water", "method"],
                      criteria=[("spearman", 0.5), ("resolution", 0.2)])
@@ -139,6 +139,6 @@ def test_bad_criteria_are_refused(kwargs, match):
 
 
 def test_table_refuses_rows_without_the_needed_columns():
-    with pytest.raises(InputError, match="path_m"):
+    with pytest.raises(InputError, match="depth_plus_range_m"):
         dmax_table([{"water": "I", "spearman": 0.3}], setting_keys=["water"],
                    criteria=[("spearman", 0.5)])

@@ -404,11 +404,11 @@ def test_sweep_writes_one_row_per_case_and_method(doubles_run):
     assert len(rows) == 16
     assert {(r["case_id"], r["method"]) for r in rows} == {(r["case_id"], r["method"]) for r in res.rows}
     cols = list(rows[0])
-    for c in ("depth_m", "range_m", "water", "isp", "filter", "path_m", "abs_rel", "sq_rel", "rmse",
+    for c in ("depth_m", "range_m", "water", "isp", "filter", "depth_plus_range_m", "abs_rel", "sq_rel", "rmse",
               "rmse_log", "delta1", "delta2", "delta3", "spearman", "pearson", "valid_fraction",
               "resolution_m", "scale", "shift", "n_valid", "status"):
         assert c in cols, c
-    assert {r["path_m"] for r in rows} == {"5.0", "7.0", "10.0", "12.0"}
+    assert {r["depth_plus_range_m"] for r in rows} == {"5.0", "7.0", "10.0", "12.0"}
 
 
 def test_metrics_match_what_the_doubles_were_built_to_give(doubles_run):

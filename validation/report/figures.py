@@ -245,7 +245,7 @@ def heatmap_figure(rows: list, *, method: str, metric: str, panel_keys, water_ke
 
 
 def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criterion: str,
-                panel_keys, water_key: str = "water", log: bool = False, path_key: str = "path_m",
+                panel_keys, water_key: str = "water", log: bool = False, path_key: str = "depth_plus_range_m",
                 threshold: float | None = None) -> bytes | None:
     """``metric`` against total path, one line per water type, D_max marked (dashed) and the
     criterion's threshold (dotted)."""
@@ -295,7 +295,7 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
     return png(fig)
 
 
-def channel_path_figure(rows: list, *, method: str, path_key: str = "path_m") -> bytes | None:
+def channel_path_figure(rows: list, *, method: str, path_key: str = "depth_plus_range_m") -> bytes | None:
     """Spearman of each per-channel map against path (the quantitative side of Fig. 35)."""
     rows = [r for r in rows if r["method"] == method]
     cols = sorted({k for r in rows for k in r if k.startswith("spearman_map_")})

@@ -36,7 +36,7 @@ SECTIONS = (("summary", "Summary"), ("sign-check", "Sign check: does any method 
             ("error-vs-path", "Error against path"), ("channels", "Per-channel comparison (thesis Fig. 35)"),
             ("results", "Results by method and setting"))
 
-NUMERIC_COLUMNS = {"depth_m", "range_m", "path_m", "true_path_median_m", "true_range_median_m",
+NUMERIC_COLUMNS = {"depth_m", "range_m", "depth_plus_range_m", "true_path_median_m", "true_range_median_m",
                    "true_range_min_m", "true_range_max_m", "abs_rel", "sq_rel", "rmse", "rmse_log",
                    "delta1", "delta2", "delta3", "spearman", "pearson", "valid_fraction", "scale",
                    "shift", "n_valid", "coverage", "abs_rel_constant", "spearman_within",
@@ -117,7 +117,7 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
     setting = [k for k in (info.get("dmax_setting") or axes + ["method"]) if k != "method"]
     panel_keys = [k for k in setting if k != "water"]
     criteria = {c[0]: c[1] for c in info.get("dmax_criteria", [])}
-    path_key = info.get("dmax_path", "path_m")
+    path_key = info.get("dmax_path", "depth_plus_range_m")
 
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>colorshift validation: "
              f"{html.escape(str(info.get('name', d.name)))}</title><style>{CSS}</style></head><body>",
@@ -144,8 +144,8 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
                  "<p class='note'>AbsRel, SqRel, RMSE, RMSE(log), delta_k as in Eigen et al. (2014), "
                  "arXiv:1406.2283; Spearman and Pearson on sense-corrected raw values before alignment "
                  "(negative = ranks distance backwards). Range resolution: sigma of the estimate over "
-                 "noise realisations divided by |d estimate / d range| at fixed depth (m). path_m = "
-                 "camera depth + range, the thesis's total path. abs_rel_constant: AbsRel of predicting "
+                 "noise realisations divided by |d estimate / d range| at fixed depth (m). depth_plus_range_m = "
+                 "camera depth + range, the thesis's total path (the maps' path is sun path + range). abs_rel_constant: AbsRel of predicting "
                  "the mean distance everywhere (a method must beat it to carry information).</p>")
 
     # sign check

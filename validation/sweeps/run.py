@@ -45,7 +45,7 @@ def result_columns(rows) -> list[str]:
         for k in r:
             if k not in extra_keys:
                 extra_keys.append(k)
-    head = list(FIXED_COLUMNS) + list(CASE_KEYS) + ["path_m"]
+    head = list(FIXED_COLUMNS) + list(CASE_KEYS) + ["depth_plus_range_m"]
     metrics = list(METRIC_KEYS) + ["scale", "shift", "n_valid", "n_truth_nonpositive",
                                    "n_pred_nonpositive", "coverage", "abs_rel_constant",
                                    "spearman_within", "spearman_range", "spearman_path",
@@ -168,7 +168,7 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
             t_start = time.perf_counter()
             data = runner.run(c, realisations=spec.noise_realisations)
             common = {"case_index": c.index, "case_id": c.case_id, **c.values,
-                      "path_m": float(c.values["depth_m"]) + float(c.values["range_m"]),
+                      "depth_plus_range_m": float(c.values["depth_m"]) + float(c.values["range_m"]),
                       **case_columns(data)}
             rows, per_method = [], {}
             for m in methods:

@@ -223,7 +223,8 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
         _expect(setting, list, "[dmax] setting")
         _unknown(setting, CASE_KEYS + ("method",), "[dmax] setting")
         setting = tuple(setting)
-    dpath = check_choice(dm.get("path", "path_m"), ("path_m", "true_path_median_m"), name="[dmax] path")
+    dpath = check_choice(dm.get("path", "depth_plus_range_m"), ("depth_plus_range_m", "true_path_median_m"),
+                         name="[dmax] path")
     agg = check_choice(dm.get("aggregate", "median"), dmax_mod.AGGREGATES, name="[dmax] aggregate")
     dfit = check_choice(dm.get("fit", "isotonic"), dmax_mod.FITS, name="[dmax] fit")
 

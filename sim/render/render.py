@@ -3,7 +3,8 @@
 The samples are split into equal passes with seeds derived from ``render.seed``
 (``numpy.random.SeedSequence``), each rendered by Mitsuba and averaged in a fixed order, so the
 same seed gives the same images bit for bit, and a progress bar (tqdm, shown only when a render
-takes over a second) can report between passes.
+takes over a second) can report between passes. ``render.integrator = "analytic"`` instead images
+the same scene in closed form, one ray per pixel centre (:mod:`colorshift.sim.render.integrators.analytic`).
 """
 
 from __future__ import annotations
@@ -68,9 +69,11 @@ class Renderer:
         self.variant = use_variant(resolved.spec["render"]["variant"])
         pose = resolved.pose
         self._plan_for = lambda spp: pass_plan(pose.width, pose.height, spp, resolved.spec["render"]["passes"])
-        plan = self._plan_for(int(resolved.spec["render"]["spp"]))
-        self.scene, self.n_channels = mitsuba_scene.build(resolved, integrator=self.integrator, spp=plan[0],
-                                                          seed=int(resolved.spec["render"]["seed"]))
+        self.scene = self.n_channels = None
+        if self.integrator != "analytic":    # the analytic integrator builds its own ray-cast scene
+            plan = self._plan_for(int(resolved.spec["render"]["spp"]))
+            self.scene, self.n_channels = mitsuba_scene.build(resolved, integrator=self.integrator,
+                                                              spp=plan[0], seed=int(resolved.spec["render"]["seed"]))
         self.build_s = time.perf_counter() - t0
 
     def render(self, *, spp: int | None = None, seed: int | None = None, progress: bool = True) -> RenderResult:
@@ -80,6 +83,10 @@ class Renderer:
         settings = self.resolved.spec["render"]
         spp = int(spp or settings["spp"])
         seed = int(settings["seed"] if seed is None else seed)
+        if self.integrator == "analytic":
+            from colorshift.sim.render.integrators import analytic
+
+            return analytic.render(self.resolved, variant=self.variant, spp=spp, seed=seed)
         plan = self._plan_for(spp)
         seeds = np.random.SeedSequence(seed).generate_state(len(plan))
         total = None

@@ -137,11 +137,12 @@ def _rect(width, height) -> trimesh.Trimesh:
 
 
 def _place(mesh, *, yaw_deg=0.0, tilt_deg=0.0, centre=(0, 0, 0)):
-    m = mesh.copy()
-    m.apply_transform(trimesh.transformations.rotation_matrix(-np.radians(tilt_deg), [1, 0, 0]))
-    m.apply_transform(trimesh.transformations.rotation_matrix(-np.radians(yaw_deg), [0, 0, 1]))
-    m.apply_translation(centre)
-    return m
+    """A copy of ``mesh`` tilted about x, then yawed about z, then moved to ``centre`` (one
+    matrix product on the vertices: a sweep's wall has hundreds of patches)."""
+    tilt = trimesh.transformations.rotation_matrix(-np.radians(tilt_deg), [1, 0, 0])[:3, :3]
+    yaw = trimesh.transformations.rotation_matrix(-np.radians(yaw_deg), [0, 0, 1])[:3, :3]
+    v = np.asarray(mesh.vertices) @ (yaw @ tilt).T + np.asarray(centre, dtype=float)
+    return trimesh.Trimesh(v, np.array(mesh.faces), process=False)
 
 
 def colorchecker(obj: dict, camera: dict, rng) -> list[Part]:

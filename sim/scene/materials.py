@@ -13,8 +13,7 @@ Registry :data:`MATERIALS`:
 ``rock``        reef rock / concrete: 0.15 at 400 nm to 0.25 at 700 nm.
 ``red-line``    a red measuring line: 0.05 below 580 nm, 0.60 above 620 nm.
 
-The five materials of the analytic "fast" scene (``colorshift.validation.cases.fast``), kept here so that
-the renderer can draw the same scene:
+The five materials of the sweeps' dive-wall scene (``colorshift.validation.cases.dive_wall``):
 
 ``grey25``      0.25, flat (concrete, grey rock)
 ``grey08``      0.08, flat

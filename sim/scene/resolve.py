@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from colorshift import pinhole
 from colorshift.sim.camera.isp import ISPSettings
 from colorshift.sim.camera.response import ImageResponses, image_responses
 from colorshift.sim.camera.sensitivities import Camera, camera as camera_by_name
@@ -26,17 +27,9 @@ class CameraPose:
     height: int
 
     def ray_directions(self, *, jitter=None) -> np.ndarray:
-        """Unit ray directions through pixel centres (H x W x 3), pinhole model."""
-        right = np.cross(self.forward, self.up)
-        right /= np.linalg.norm(right)
-        up = np.cross(right, self.forward)
-        tan_x = np.tan(np.radians(self.fov_deg) / 2)
-        tan_y = tan_x * self.height / self.width
-        u = (np.arange(self.width) + 0.5) / self.width * 2 - 1
-        v = 1 - (np.arange(self.height) + 0.5) / self.height * 2
-        U, V = np.meshgrid(u, v)
-        d = self.forward + U[..., None] * tan_x * right + V[..., None] * tan_y * up
-        return d / np.linalg.norm(d, axis=-1, keepdims=True)
+        """Unit ray directions through pixel centres (H x W x 3), :func:`colorshift.pinhole.ray_directions`."""
+        return pinhole.ray_directions(width=self.width, height=self.height, fov_deg=self.fov_deg,
+                                      forward=self.forward, up=self.up, fov_axis="x", jitter=jitter)
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,12 +58,8 @@ class ResolvedScene:
 
 
 def camera_pose(cam: dict) -> CameraPose:
-    yaw, pitch = np.radians(cam["yaw_deg"]), np.radians(cam["pitch_deg"])
-    forward = np.array([np.sin(yaw) * np.cos(pitch), np.cos(yaw) * np.cos(pitch), np.sin(pitch)])
-    world_up = np.array([0.0, 0.0, 1.0])
-    right = np.cross(forward, world_up)
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
+    forward = pinhole.forward_from_angles(cam["yaw_deg"], cam["pitch_deg"])
+    up = pinhole.up_from_angles(cam["yaw_deg"], cam["pitch_deg"])
     return CameraPose(np.array([0.0, 0.0, -cam["depth_m"]]), forward, up, cam["fov_deg"],
                       cam["width"], cam["height"])
 

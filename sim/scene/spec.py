@@ -33,6 +33,8 @@ class Key:
 
 
 REQUIRED = object()
+#: render.integrator: the Monte-Carlo integrators, then the closed-form one.
+INTEGRATORS = ("beer-lambert", "volpath", "volpathmis", "analytic")
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "scene": {
@@ -109,8 +111,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "spp": Key("int", 16, "Samples per pixel.", 1, 1 << 20),
         "seed": Key("int", 0, "Seed of the Monte-Carlo sampler: same seed, same images.", 0, 2**31 - 1),
         "integrator": Key("str", "beer-lambert", "beer-lambert (analytic transmittance, single scattering), "
-                          "volpath or volpathmis (Mitsuba's multiple scattering).",
-                          choices=("beer-lambert", "volpath", "volpathmis")),
+                          "volpath or volpathmis (Mitsuba's multiple scattering), or analytic (the closed-form "
+                          "model of colorshift.sim.analytic at one ray per pixel centre through the same meshes: "
+                          "direct sun and sky light only, no shadows, no scattered light, no anti-aliasing; "
+                          "deterministic, spp and seed unused; what sweeps with fast = true use).",
+                          choices=INTEGRATORS),
         "variant": Key("str", "auto", "Mitsuba variant: auto, llvm_ad_spectral, cuda_ad_spectral, scalar_spectral.",
                        choices=("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")),
         "max_depth": Key("int", 64, "volpath/volpathmis: longest path (bounces + scattering events).", 1, 4096),

@@ -217,3 +217,31 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     assert np.allclose(n, normal, atol=1e-4)
     # The range gradient across the image is what the slant makes it (a real gradient, not flat).
     assert gt["range"][12, 4] - gt["range"][12, 35] > 0.5  # yaw > 0 turns the right side towards us
+
+
+def test_the_analytic_integrator_is_the_analytic_model_at_pixel_centres():
+    """render.integrator = "analytic" through the renderer: exact ranges of a flat wall at the
+    pixel centres, images equal to sim.analytic on that geometry, deterministic, and the renderer's
+    ground truth and meta keys (the output path of every other integrator)."""
+    from colorshift import pinhole
+    from colorshift.sim.render.output import build_meta
+    from colorshift.sim.render.render import render
+
+    resolved = resolve(_spec(render__integrator="analytic"))
+    res = render(resolved, progress=False)
+    gt = res.ground_truth
+    assert res.integrator == "analytic" and np.all(gt["valid"] == 1.0)
+    d = pinhole.ray_directions(width=24, height=16, fov_deg=50.0, forward=resolved.pose.forward,
+                               up=resolved.pose.up)
+    assert np.allclose(gt["range"], 2.0 / d[..., 1], rtol=1e-5)
+    assert np.allclose(gt["depth"], 8.3 - gt["range"] * d[..., 2], atol=1e-5)
+    geom = PixelGeometry(range_m=gt["range"].astype(float), depth_m=gt["depth"].astype(float),
+                         normal=np.broadcast_to([0.0, -1.0, 0.0], (16, 24, 3)),
+                         material=np.zeros((16, 24), int), valid=np.ones((16, 24), bool))
+    ref = linear_images(geom, resolved.reflectance, resolved.water, resolved.illumination, resolved.responses)
+    for name, img in res.linear.items():
+        assert np.allclose(img, ref[name], rtol=1e-4)
+    again = render(resolved, progress=False, seed=7)
+    assert all(np.array_equal(again.linear[k], res.linear[k]) for k in res.linear)
+    meta = build_meta(res, {k: {} for k in resolved.responses.image_names}, 0)
+    assert meta["render"]["integrator"] == "analytic"

@@ -23,12 +23,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from colorshift.sim.camera.isp import ISPSettings
 from colorshift.errors import InputError
 from colorshift.sim.light.surface import refracted_sun
+from colorshift import seeds
 from colorshift.validation import sweeps as sw
-from colorshift.validation.cases.fast import (FastCaseParams, MATERIALS, camera_rays, fast_case,
-                                   reflectance_spectra, trace)
+from colorshift.validation.cases import dive_wall
 from colorshift.files import read_csv
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,127 +40,190 @@ def _angle(zenith=30.0, azimuth=180.0):
     return refracted_sun(zenith, azimuth)[1]
 
 
-# --- fast cases: geometry ------------------------------------------------------------------
+# --- cases are scenes: geometry ------------------------------------------------------------
+
+def _case(fast=True, seed=3, **case):
+    """The one case of a sweep with [case] = ``case`` (TINY unless given)."""
+    spec = sw.parse_spec({"fast": fast, "seed": seed, "case": {**TINY, **case}})
+    return sw.expand(spec)[0]
+
+
+def _truth(case) -> dict:
+    """The analytic integrator's ground truth of a case's scene (H x W, NaN/0 where invalid)."""
+    from colorshift.sim.render.integrators.analytic import trace
+    from colorshift.sim.scene.resolve import resolve
+
+    gt = trace(resolve(case.scene))
+    v = gt["valid"] == 1.0
+    out = {k: np.where(v, gt[k], np.nan) for k in ("range", "z", "depth", "sun_path", "path")}
+    out["normal"] = np.stack([gt["normal.X"], gt["normal.Y"], gt["normal.Z"]], -1)
+    out["object_id"], out["material"], out["valid"] = gt["object_id"].astype(int), gt["material"].astype(int), v
+    return out
+
+
+def _rays(case):
+    from colorshift.sim.scene.resolve import camera_pose
+
+    return camera_pose(case.scene["camera"]).ray_directions()
+
 
 def test_flat_wall_ranges_are_exact():
-    p = FastCaseParams(**TINY, depth_m=6.0, range_m=3.0, wall_yaw_deg=0.0, relief=False, bottom=False)
-    t = trace(p, _angle())
-    d = camera_rays(width=32, height=18, fov_deg=p.fov_deg, pitch_deg=0.0)
+    c = _case(depth_m=6.0, range_m=3.0, wall_yaw_deg=0.0, relief=False, bottom=False)
+    t = _truth(c)
+    d = _rays(c)
     assert t["valid"].all() and np.all(t["object_id"] == 1)
-    assert np.allclose(t["range"], 3.0 / d[..., 1])                  # plane y = 3 m
-    assert np.allclose(t["z"], 3.0)                                 # camera-space depth
-    assert np.allclose(t["depth"], 6.0 - t["range"] * d[..., 2])
+    assert np.allclose(t["range"], 3.0 / d[..., 1], atol=1e-5)      # plane y = 3 m
+    assert np.allclose(t["z"], 3.0, atol=1e-5)                      # camera-space depth
+    assert np.allclose(t["depth"], 6.0 - t["range"] * d[..., 2], atol=1e-5)
     assert np.allclose(t["sun_path"], t["depth"] / math.cos(_angle()))
     assert np.allclose(t["path"], t["sun_path"] + t["range"])
-    assert np.allclose(t["normal"], [0.0, -1.0, 0.0])
+    assert np.allclose(t["normal"], [0.0, -1.0, 0.0], atol=1e-6)
 
 
 def test_wall_yaw_brings_the_right_side_nearer():
-    p = FastCaseParams(**TINY, wall_yaw_deg=30.0, relief=False, bottom=False)
-    r = trace(p, _angle())["range"]
+    r = _truth(_case(wall_yaw_deg=30.0, relief=False, bottom=False))["range"]
     assert np.nanmean(r[:, 16:]) < np.nanmean(r[:, :16])
-    flipped = trace(replace(p, wall_yaw_deg=-30.0), _angle())["range"]
-    assert np.allclose(flipped, r[:, ::-1])
+    flipped = _truth(_case(wall_yaw_deg=-30.0, relief=False, bottom=False))["range"]
+    assert np.allclose(flipped, r[:, ::-1], atol=1e-4)
 
 
 def test_bottom_and_relief():
-    p = FastCaseParams(width=64, height=36, depth_m=5.0, range_m=4.0, camera_height_m=1.0,
-                       pitch_deg=-10.0, texture_seed=3)
-    t = trace(p, _angle())
+    kw = dict(width=64, height=36, depth_m=5.0, range_m=4.0, camera_height_m=1.0, pitch_deg=-10.0,
+              texture_seed=3)
+    c = _case(**kw)
+    t = _truth(c)
     bottom = t["object_id"] == 2
     relief = t["object_id"] == 3
     assert bottom.any() and relief.any()
-    assert np.allclose(t["depth"][bottom], 6.0) and np.allclose(t["normal"][bottom], [0, 0, 1])
-    assert np.all(t["material"][bottom] == MATERIALS.index("sand"))
+    assert np.allclose(t["depth"][bottom], 6.0, atol=1e-4) and np.allclose(t["normal"][bottom], [0, 0, 1])
+    from colorshift.sim.scene.resolve import resolve
+    names = resolve(c.scene).material_names
+    assert {names[m] for m in np.unique(t["material"][bottom])} == {"bright-sand"}
     # relief protrudes towards the camera: nearer than the wall plane along the same ray
-    plain = trace(replace(p, relief=False), _angle())
+    plain = _truth(_case(**kw, relief=False))
     on_wall = relief & (plain["object_id"] == 1)
     assert np.all(t["range"][on_wall] < plain["range"][on_wall])
     assert np.allclose(np.linalg.norm(t["normal"][relief], axis=1), 1.0)
     # a different texture seed moves the relief; the same one reproduces it
-    assert not np.array_equal(trace(replace(p, texture_seed=4), _angle())["object_id"], t["object_id"])
-    assert np.array_equal(trace(p, _angle())["object_id"], t["object_id"])
+    assert not np.array_equal(_truth(_case(**{**kw, "texture_seed": 4}))["object_id"], t["object_id"])
+    assert np.array_equal(_truth(_case(**kw))["object_id"], t["object_id"])
 
 
 def test_rays_that_reach_the_surface_are_invalid():
-    p = FastCaseParams(**TINY, depth_m=1.0, range_m=6.0, pitch_deg=5.0, fov_deg=120.0, bottom=False)
-    t = trace(p, _angle())
+    t = _truth(_case(depth_m=1.0, range_m=6.0, pitch_deg=5.0, fov_deg=120.0, bottom=False))
     assert (~t["valid"]).any() and t["valid"].any()
     assert np.all(np.isnan(t["range"][~t["valid"]])) and np.all(t["object_id"][~t["valid"]] == 0)
     assert np.all(t["depth"][t["valid"]] >= 0)
 
 
-def test_reflectances_are_physical_and_distinct():
-    rho = reflectance_spectra()
-    assert rho.shape[0] == len(MATERIALS) and np.all((rho >= 0) & (rho <= 1))
+def test_the_dive_wall_is_scene_objects_of_known_materials():
+    from colorshift.sim.scene.materials import reflectance
+
+    c = _case()
+    kinds = {o["kind"] for o in c.scene["objects"]}
+    assert kinds == {"plane", "sphere", "sand"}
+    assert {o["material"] for o in c.scene["objects"]} <= set(dive_wall.WALL_MATERIALS + dive_wall.RELIEF_MATERIALS
+                                                              + (dive_wall.SAND,))
     wl = np.arange(360, 831)
-    coral = rho[MATERIALS.index("coral")]
+    coral = reflectance("red-coral")
     assert coral[wl == 650][0] > 4 * coral[wl == 480][0]          # reddish
 
 
-# --- fast cases: images ----------------------------------------------------------------------
+# --- cases are scenes: images --------------------------------------------------------------------
 
 def test_fast_case_is_deterministic_and_realisations_differ():
-    p = FastCaseParams(**TINY)
-    a = fast_case(p, seed=11, realisations=3)
-    b = fast_case(p, seed=11, realisations=3)
-    c = fast_case(p, seed=12, realisations=1)
+    runner = sw.FastRunner()
+    c = _case(seed=11)
+    a = runner.run(c, realisations=3)
+    b = runner.run(_case(seed=11), realisations=3)
+    other = runner.run(_case(seed=12), realisations=1)
     for i in range(3):
-        assert np.array_equal(a.pair(realisation=i)[0].pixels, b.pair(realisation=i)[0].pixels)
-        assert np.array_equal(a.pair(realisation=i)[1].pixels, b.pair(realisation=i)[1].pixels)
-    assert not np.array_equal(a.pair(realisation=0)[0].pixels, a.pair(realisation=1)[0].pixels)
-    assert not np.array_equal(a.pair()[0].pixels, c.pair()[0].pixels)
-    assert np.array_equal(a.linear["none"], c.linear["none"])      # noise lives in the ISP only
+        assert np.array_equal(a.realisations[i].unfiltered.pixels, b.realisations[i].unfiltered.pixels)
+        assert np.array_equal(a.realisations[i].filtered.pixels, b.realisations[i].filtered.pixels)
+    assert not np.array_equal(a.realisations[0].unfiltered.pixels, a.realisations[1].unfiltered.pixels)
+    # seed 12 draws other noise; the dive wall's layout follows texture_seed (= seed by default)
+    assert not np.array_equal(a.realisations[0].unfiltered.pixels, other.realisations[0].unfiltered.pixels)
+    same_wall = runner.run(_case(seed=12, texture_seed=11), realisations=1)
+    assert np.array_equal(a.linear_unfiltered, same_wall.linear_unfiltered)   # noise lives in the ISP only
+    ident = sw.grid.scene_identity(c.scene)
+    del ident["render"]
+    assert c.seed == seeds.derive(11, "case", seeds.content_label(sw.grid._canonical(ident)))
 
 
 def test_fast_case_images_are_plausible():
-    p = FastCaseParams(**TINY, depth_m=8.3, range_m=2.0, water="IB")
-    fc = fast_case(p, seed=0)
-    u, f = fc.linear["none"], fc.linear["flip4-dive"]
-    v = fc.truth["valid"]
+    data = sw.FastRunner().run(_case(depth_m=8.3, range_m=2.0, water="IB"), realisations=1)
+    u, f = data.linear_unfiltered, data.linear_filtered
+    v = data.truth["valid"]
     assert np.all(u[~v] == 0)
     lit = v & (u[..., 1] > 0)
     assert lit.mean() > 0.9
     assert np.all(f[lit] <= u[lit])                                # a filter only removes light
     # red falls off faster with path than green: the colour shift the method rests on
     ratio = u[..., 0] / np.where(lit, u[..., 1], 1)
-    near = lit & (fc.truth["path"] < np.nanpercentile(fc.truth["path"], 25))
-    far = lit & (fc.truth["path"] > np.nanpercentile(fc.truth["path"], 75))
-    grey = fc.truth["material"] == 0
+    near = lit & (data.truth["path"] < np.nanpercentile(data.truth["path"], 25))
+    far = lit & (data.truth["path"] > np.nanpercentile(data.truth["path"], 75))
+    grey = data.truth["object_id"] == 1
     assert ratio[near & grey].mean() > ratio[far & grey].mean()
-    assert fc.pair()[0].pixels.dtype == np.uint8
+    assert data.realisations[0].unfiltered.pixels.dtype == np.uint8
 
 
 def test_meta_has_the_renderer_keys():
-    fc = fast_case(FastCaseParams(**TINY, isp=ISPSettings(bit_depth=16, encoding="linear")), seed=1)
-    m = fc.meta()
+    spec = sw.parse_spec({"fast": True, "case": {**TINY, "isp": "raw"},
+                          "isp": {"raw": {"bit_depth": 16, "encoding": "linear"}}})
+    m = sw.FastRunner().run(sw.expand(spec)[0], realisations=1).meta
     assert set(m["camera"]) >= {"depth_m", "range_m", "fov_deg", "width", "height", "pitch_deg",
                                 "sensitivity"}
     assert m["filters"] == ["flip4-dive"]
     assert set(m["water"]) >= {"type", "temperature_c", "salinity_psu", "source", "parameters"}
-    assert set(m["sun"]) == {"zenith_deg", "azimuth_deg", "enabled"}
+    assert set(m["sun"]) >= {"zenith_deg", "azimuth_deg", "enabled"}
     assert set(m["sky"]) == {"enabled", "radiance_560_w_m2_sr_nm"}
     assert m["isp"]["bit_depth"] == 16
     for im in ("unfiltered", "filtered"):
         assert set(m["images"][im]) >= {"exposure_scale", "white_balance_gains", "bit_depth", "encoding"}
     assert m["images"]["filtered"]["encoding"] == "linear"
+    assert m["render"]["integrator"] == "analytic" and m["scene"]["render"]["integrator"] == "analytic"
     import json
     json.dumps(m)                                                   # JSON-ready
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(width=1), "width"), (dict(range_m=-1.0), "range_m"), (dict(filters=("none",)), "none"),
+@pytest.mark.parametrize("case, match", [
+    (dict(range_m=-1.0), "range_m"), (dict(filter="none"), "none"),
     (dict(relief="yes"), "relief"), (dict(sun_enabled=False, sky_enabled=False), "black"),
-    (dict(pitch_deg=95.0), "pitch"),
+    (dict(pitch_deg=95.0), "pitch"), (dict(wall_yaw_deg=80.0), "wall_yaw_deg"),
 ])
-def test_bad_fast_case_parameters(kwargs, match):
-    with pytest.raises(InputError, match=match):
-        FastCaseParams(**kwargs)
+def test_bad_case_values(case, match):
+    with pytest.raises(InputError, match=match) as info:
+        c = _case(**case)
+        sw.FastRunner().run(c, realisations=1)      # some (black scene) are found when resolving
+    assert "\n" not in str(info.value)
 
 
 def test_wall_above_the_surface_is_refused():
     with pytest.raises(InputError, match="above the surface"):
-        fast_case(FastCaseParams(**TINY, depth_m=0.5, range_m=5.0, pitch_deg=30.0), seed=0)
+        _case(depth_m=0.5, range_m=5.0, pitch_deg=30.0)
+
+
+def test_fast_and_rendered_cases_are_one_scene():
+    """fast = true and fast = false build the same checked scene but for [render], resolve it into
+    the same meshes, and see the same objects through the same pixel centres."""
+    from colorshift.sim.render.integrators.analytic import trace
+    from colorshift.sim.scene.resolve import resolve
+
+    fast, rendered = _case(fast=True, seed=5), _case(fast=False, seed=5)
+    strip = lambda s: {k: v for k, v in s.items() if k != "render"}
+    assert strip(fast.scene) == strip(rendered.scene)
+    assert fast.seed == rendered.seed and fast.values == rendered.values
+    assert rendered.scene["render"]["integrator"] == "beer-lambert"
+    a, b = resolve(fast.scene), resolve(rendered.scene)
+    assert len(a.meshes) == len(b.meshes)
+    for ma, mb in zip(a.meshes, b.meshes):
+        assert np.array_equal(ma.part.mesh.vertices, mb.part.mesh.vertices)
+        assert (ma.material_index, ma.object_id) == (mb.material_index, mb.object_id)
+    ta, tb = trace(a), trace(b)
+    for k in ta:
+        assert np.array_equal(ta[k], tb[k]), k
+    data = sw.FastRunner().run(fast, realisations=1)
+    assert np.array_equal(np.nan_to_num(data.truth["range"]), ta["range"].astype(np.float32))
 
 
 # --- test doubles ------------------------------------------------------------------------------
@@ -179,14 +241,24 @@ class DoubleResult:
     notes: tuple = ()
 
 
+_TRUTHS: dict = {}
+
+
 def truth_from_meta(meta) -> dict:
-    """Ground truth re-traced from a fast case's meta (test doubles only)."""
-    cam, sc = meta["camera"], meta["scene"]
-    p = FastCaseParams(depth_m=cam["depth_m"], range_m=cam["range_m"], fov_deg=cam["fov_deg"],
-                       width=cam["width"], height=cam["height"], pitch_deg=cam["pitch_deg"],
-                       wall_yaw_deg=sc["wall_yaw_deg"], relief=sc["relief"], bottom=sc["bottom"],
-                       camera_height_m=sc["camera_height_m"], texture_seed=sc["texture_seed"])
-    return trace(p, _angle(meta["sun"]["zenith_deg"], meta["sun"]["azimuth_deg"]))
+    """Ground truth re-traced from a case's meta (its checked scene; test doubles only)."""
+    import json
+
+    from colorshift.sim.render.integrators.analytic import trace
+    from colorshift.sim.scene.resolve import resolve
+
+    key = json.dumps(meta["scene"], sort_keys=True)
+    if key not in _TRUTHS:
+        gt = trace(resolve(meta["scene"]))
+        v = gt["valid"] == 1.0
+        out = {k: np.where(v, gt[k], np.nan) for k in ("range", "path")}
+        out["material"], out["valid"] = gt["material"].astype(int), v
+        _TRUTHS[key] = out
+    return _TRUTHS[key]
 
 
 CALLS: list = []
@@ -195,7 +267,7 @@ CALLS: list = []
 def double_estimate(method, unfiltered, filtered, *, meta=None, noise=0.05, fail_below_depth_m=5.0):
     CALLS.append(method)
     t = truth_from_meta(meta)
-    rng = np.random.default_rng(meta["seed"] % 2**32)
+    rng = np.random.default_rng(meta["isp"]["seed"] % 2**32)
     valid = t["valid"].copy()
     r = np.where(valid, t["range"], np.nan)
     p = np.where(valid, t["path"], np.nan)
@@ -301,11 +373,11 @@ def _spec(tmp_path, text=SPEC_TEXT, name="spec.toml"):
 @pytest.mark.parametrize("edit, match", [
     (("fast = true", "fsat = true"), "unknown key 'fsat' in the sweep spec .did you mean 'fast'"),
     (("depth_m = [3.0, 8.0]", "depht_m = [3.0, 8.0]"), r"\[grid\] \(did you mean 'depth_m'"),
-    (("bit_depth = 16", "bitdepth = 16"), r"\[isp.raw\]: unknown ISP key 'bitdepth' .did you mean 'bit_depth'"),
+    (("bit_depth = 16", "bitdepth = 16"), r"\[isp.raw\]: unknown key isp.bitdepth .did you mean 'bit_depth'"),
     (("width = 32", "widht = 32"), r"\[case\] \(did you mean 'width'"),
     (("depth_m = [3.0, 8.0]", "depth_m = []"), "non-empty list"),
     (("depth_m = [3.0, 8.0]", "depth_m = [3.0, 3.0]"), "twice"),
-    (("depth_m = [3.0, 8.0]", "depth_m = [3.0, -8.0]"), r"case 2 \(depth_m = -8.0, range_m = 2.0\): depth_m"),
+    (("depth_m = [3.0, 8.0]", "depth_m = [3.0, -8.0]"), r"case 2 \(depth_m = -8.0, range_m = 2.0\): camera.depth_m"),
     (('water = "IB"', 'water = "IC"'), "unknown water"),
     (('isp = "raw"', 'isp = "rwa"'), "did you mean 'raw'"),
     (("noise_realisations = 2", "noise_realisations = 0"), "noise_realisations"),
@@ -353,22 +425,21 @@ cdom_a440_per_m = 0.3
 """
     spec = sw.load_spec(_spec(tmp_path, text))
     c = sw.expand(spec)[0]
-    params = sw.case_params(c.resolved)
-    assert params.water == "custom" and params.water_constituents == {"chlorophyll_mg_m3": 2.0,
-                                                                       "cdom_a440_per_m": 0.3}
-    assert params.isp.bit_depth == 16 and params.isp.encoding == "linear"
+    assert c.scene["water"]["type"] == "custom" and c.values["water"] == "murky"
+    assert c.scene["water"]["chlorophyll_mg_m3"] == 2.0 and c.scene["water"]["cdom_a440_per_m"] == 0.3
+    assert c.scene["isp"]["bit_depth"] == 16 and c.scene["isp"]["encoding"] == "linear"
 
 
 def test_the_render_runner_draws_the_fast_scene(tmp_path):
-    # The same case, fast and rendered: the Mitsuba scene of colorshift.validation.cases.render is the fast
-    # scene, so object ids agree wherever both see one object (but for the odd pixel on an edge
-    # whose centre and random samples fall on different sides), and ranges agree to within the
-    # rendered pixels' sample averaging.
+    # The same case, fast and rendered: one scene, so object ids agree wherever both see one
+    # object (but for the odd pixel on an edge whose centre and random samples fall on different
+    # sides), and ranges agree to within the rendered pixels' sample averaging.
     spec = sw.parse_spec({"fast": False, "seed": 5, "render": {"spp": 4},
                           "case": {"width": 32, "height": 18, "depth_m": 4.0, "range_m": 3.0}})
     case = sw.expand(spec)[0]
     rendered = sw.runner_for(spec).run(case, realisations=1)
-    fast = sw.FastRunner().run(case, realisations=1)
+    fast = sw.FastRunner().run(sw.expand(sw.parse_spec({**spec.raw, "fast": True, "render": {}}))[0],
+                               realisations=1)
     both = rendered.truth["valid"] & np.asarray(fast.truth["valid"], bool)
     assert both.mean() > 0.8
     assert np.mean(rendered.truth["object_id"][both] == fast.truth["object_id"][both]) > 0.99
@@ -537,10 +608,10 @@ def test_committed_specs_parse_and_span_the_paths_asked_for():
     assert set(spec.grid["water"]) == {"I", "IB", "II", "III", "3C"}
     paths = {c.values["depth_m"] + c.values["range_m"] for c in cases}
     assert min(paths) <= 3.5 and max(paths) >= 19.5
-    isps = {sw.case_params(c.resolved).isp for c in cases}
-    assert any(i.bit_depth == 8 and i.encoding == "srgb" and i.jpeg_quality is None for i in isps)
-    assert any(i.bit_depth == 16 and i.encoding == "linear" for i in isps)
-    assert any(i.jpeg_quality is not None for i in isps)
+    isps = [c.scene["isp"] for c in cases]
+    assert any(i["bit_depth"] == 8 and i["encoding"] == "srgb" and not i["jpeg_quality"] for i in isps)
+    assert any(i["bit_depth"] == 16 and i["encoding"] == "linear" for i in isps)
+    assert any(i["jpeg_quality"] for i in isps)
 
 
 def test_smoke_sweep_with_doubles_on_the_committed_spec(tmp_path):

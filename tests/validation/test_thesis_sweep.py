@@ -28,17 +28,22 @@ def test_thesis_sweep_prints_the_five_case_table(run_cli, tmp_path):
     assert len(rows) == 1 + 5 * 3
 
 
-def test_scene_cases_refuse_fast_geometry_keys(tmp_path):
+def test_scene_cases_refuse_dive_wall_keys_and_image_fast(tmp_path):
     from colorshift.errors import InputError
-    from colorshift.validation.sweeps import load_spec
+    from colorshift.validation.sweeps import expand, load_spec
 
     (tmp_path / "s.toml").write_text(f'fast = false\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n'
                                      '[case]\nwall_yaw_deg = 10.0\n')
     with pytest.raises(InputError, match="cannot be combined with scene"):
         load_spec(tmp_path / "s.toml")
-    (tmp_path / "f.toml").write_text(f'fast = true\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n')
-    with pytest.raises(InputError, match="set fast = false"):
-        load_spec(tmp_path / "f.toml")
+    # fast = true images the scene file with the analytic model; any scene key can be set
+    (tmp_path / "f.toml").write_text(f'fast = true\n[grid]\nscene = ["{ROOT}/scenes/smoke.toml"]\n'
+                                     '[case]\nwidth = 24\n"camera.yaw_deg" = 5.0\n')
+    case = expand(load_spec(tmp_path / "f.toml"))[0]
+    assert case.scene["render"]["integrator"] == "analytic"
+    assert case.scene["camera"]["width"] == 24 and case.scene["camera"]["yaw_deg"] == 5.0
+    assert case.values["width"] == 24 and case.values["camera.yaw_deg"] == 5.0
+    assert case.values["wall_yaw_deg"] is None
 
 
 def test_scene_case_seeds_do_not_depend_on_where_the_files_lie(tmp_path):
@@ -59,6 +64,8 @@ def test_scene_case_seeds_do_not_depend_on_where_the_files_lie(tmp_path):
     here = cases(tmp_path / "a" / "sweeps", str(ROOT / "scenes" / "smoke.toml"))
     there = cases(copy.parent / "sweeps", "../scenes/smoke.toml")
     assert here == there
-    # Negative control: the file's contents are part of the identity.
+    # The scene the file defines is the identity: a comment is not, a value is.
     (copy / "smoke.toml").write_text((copy / "smoke.toml").read_text() + "\n# edited\n")
+    assert cases(copy.parent / "sweeps", "../scenes/smoke.toml") == here
+    (copy / "smoke.toml").write_text((copy / "smoke.toml").read_text().replace("[camera]", "[camera]\nyaw_deg = 1.0", 1))
     assert cases(copy.parent / "sweeps", "../scenes/smoke.toml") != here

@@ -30,12 +30,12 @@ definition. A resumed run reuses finished cases as they are; after changing code
 
 from .backend import EstimatorBackend, default_backend
 from .evaluate import case_columns, evaluate_method
-from .grid import Case, case_params, expand
+from .grid import Case, expand
 from .run import SweepResult, result_columns, run_sweep
-from .runners import RUNNERS, CaseData, FastRunner, Realisation, RenderRunner, runner_for
+from .runners import RUNNERS, CaseData, FastRunner, Realisation, RenderRunner, SceneRunner, runner_for
 from .spec import CASE_KEYS, SweepSpec, load_spec, parse_spec
 
 __all__ = ["CASE_KEYS", "Case", "CaseData", "EstimatorBackend", "FastRunner", "RUNNERS", "Realisation",
-           "RenderRunner", "SweepResult", "SweepSpec", "case_columns", "case_params", "default_backend",
+           "RenderRunner", "SceneRunner", "SweepResult", "SweepSpec", "case_columns", "default_backend",
            "evaluate_method", "expand", "load_spec", "parse_spec", "result_columns", "run_sweep",
            "runner_for"]

@@ -1,170 +1,134 @@
-"""The grid of a sweep: its cases in a fixed order, each with its resolved values, id and seed."""
+"""The grid of a sweep: its cases in a fixed order, each a checked scene with its id and seed.
+
+Every case is a scene (:mod:`colorshift.validation.cases.scene`): the dive wall or a scene file, with
+the case's keys on top, checked by :func:`colorshift.sim.scene.spec.check_scene_dict`. Its
+``[render]`` table says how it is imaged: ``integrator = "analytic"`` for ``fast = true``, the
+sweep's ``[render]`` integrator and spp otherwise; nothing else differs between the two.
+
+Identity and seeds (:mod:`colorshift.seeds`): the case seed is ``derive(seed, "case",
+content_label(scene))`` over the checked scene without its file paths and its ``[render]`` table
+(so a case is known by what it is, not by where its file lies, how the spec spells it or how it
+is imaged: a fast and a rendered case of one scene draw the same noise); the
+scene's ``render.seed`` is ``derive(case seed, "render") mod 2^31``; the case id is the
+``content_label`` of the scene and every sweep key that changes a result row.
+"""
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
-from collections.abc import Mapping
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from colorshift.errors import InputError, check_choice
+from colorshift import seeds
+from colorshift.errors import InputError
 
-from colorshift.validation.sweeps.spec import CASE_KEYS, DEFAULT_ISP, SCENE_CASE_KEYS, SweepSpec
+from colorshift.validation.cases import scene as case_scene
+from colorshift.validation.sweeps.spec import SweepSpec
+
+#: render.seed must fit Mitsuba's 31-bit sampler seed (scenes/README.md).
+RENDER_SEED_MODULUS = 2**31
 
 
 @dataclass(frozen=True)
 class Case:
-    """One point of the grid: its index, its id and its resolved parameters."""
+    """One point of the grid: its index, id, seed, short keys and scene."""
 
     index: int
     case_id: str
     seed: int
-    values: dict            # the case keys (CASE_KEYS), as given in the spec
-    resolved: dict          # values plus the water and ISP definitions they name
+    values: dict            # the short case keys (results.csv's columns), read back from the scene
+    scene: dict             # the checked scene dict (scenes/README.md), render.seed set
 
 
+def _canonical(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
 
 
-def _resolve_water(spec: SweepSpec, value) -> dict:
-    from colorshift.sim.water.body import WATER_TYPES
-
-    if not isinstance(value, str):
-        raise InputError(f"water must be a name, not {value!r}")
-    if value in spec.waters:
-        wdef = dict(spec.waters[value])
-        return {"type": wdef.pop("type"), "source": wdef.pop("source", None), "constituents": wdef}
-    if value in WATER_TYPES and value != "custom":
-        return {"type": value, "source": None, "constituents": {}}
-    choices = [w for w in WATER_TYPES if w != "custom"] + list(spec.waters)
-    check_choice(value, choices, name="water (a type, or a [waters.NAME] table)")
-    raise AssertionError  # pragma: no cover
-
-
-def _resolve_isp(spec: SweepSpec, value) -> dict:
-    if not isinstance(value, str):
-        raise InputError(f"isp must be the name of an [isp.NAME] table, not {value!r}")
-    if value in spec.isp:
-        return dict(spec.isp[value])
-    if value == DEFAULT_ISP:
-        return {}
-    check_choice(value, [DEFAULT_ISP] + list(spec.isp), name="isp (an [isp.NAME] table)")
-    raise AssertionError  # pragma: no cover
-
-
-def case_params(resolved: Mapping):
-    """FastCaseParams of a resolved case (refusing bad values with one clear line)."""
-    from colorshift.validation.cases.fast import FastCaseParams, isp_settings
-
-    v = dict(resolved)
-    v.pop("scene", None)
-    water = v.pop("water_definition")
-    isp = v.pop("isp_definition")
-    v.pop("water")
-    v.pop("isp")
-    filt = v.pop("filter")
-    if not isinstance(filt, str):
-        raise InputError(f"filter must be a filter name, not {filt!r}")
-    source = water["source"] or v.pop("water_source", "auto")
-    v.pop("water_source", None)
-    for key in ("width", "height", "texture_seed"):
-        if key in v and isinstance(v[key], float) and v[key].is_integer():
-            v[key] = int(v[key])
-    return FastCaseParams(**v, water=water["type"], water_source=source,
-                          water_constituents=dict(water["constituents"]), filters=(filt,),
-                          isp=isp_settings(isp))
-
-
-def _case_defaults(spec: SweepSpec) -> dict:
-    from colorshift.validation.cases.fast import FastCaseParams
-
-    d = FastCaseParams()
-    out = {k: getattr(d, k) for k in CASE_KEYS if hasattr(d, k)}
-    out.update({"filter": d.filters[0], "isp": DEFAULT_ISP, "texture_seed": spec.seed, "scene": ""})
-    return out
-
-
-def _scene_path(spec: SweepSpec, name: str) -> Path:
+def scene_path(spec: SweepSpec, name: str) -> Path:
+    """A case's scene file, relative to the spec's folder unless it exists where we run."""
     path = Path(str(name))
     if not path.is_absolute() and not path.exists() and spec.path is not None:
         path = spec.path.parent / path
     return path
 
 
-def _scene_case(spec: SweepSpec, values: dict) -> dict:
-    """Check a ``scene`` case: a rendered sweep, only SCENE_CASE_KEYS beside it. The case's
-    other values (what results.csv shows, what the path axes mean) come from the file."""
-    from colorshift.sim.scene.spec import load_scene
+def _read_scene_file(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"scene file {path} does not exist") from None
+    except OSError as exc:
+        raise InputError(f"cannot read scene file {path}: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"scene file {path} is not valid TOML: {exc}") from None
 
+
+def _render_table(spec: SweepSpec) -> dict:
     if spec.fast:
-        raise InputError("scene cases are rendered: set fast = false")
-    given = set(spec.case) | set(spec.grid)
-    extra = sorted(given - set(SCENE_CASE_KEYS))
-    if extra:
-        raise InputError(f"{extra[0]} cannot be combined with scene (the scene file defines it); "
-                         f"with scene only {', '.join(SCENE_CASE_KEYS[1:])} may be set")
-    scene = load_scene(_scene_path(spec, values["scene"]))
-    cam, w, sun, sky = scene["camera"], scene["water"], scene["sun"], scene["sky"]
-    from_file = {"depth_m": cam["depth_m"], "range_m": cam["range_m"], "pitch_deg": cam["pitch_deg"],
-                 "fov_deg": cam["fov_deg"], "width": cam["width"], "height": cam["height"],
-                 "water": w["type"], "temperature_c": w["temperature_c"], "salinity_psu": w["salinity_psu"],
-                 "water_source": w["source"], "scattering": w["scattering"],
-                 "sun_zenith_deg": sun["zenith_deg"], "sun_azimuth_deg": sun["azimuth_deg"],
-                 "sun_enabled": sun["enabled"], "sky_enabled": sky["enabled"],
-                 "sky_radiance_560_w_m2_sr_nm": sky["radiance_560_w_m2_sr_nm"],
-                 "filter": cam["filters"][0], "camera": cam["sensitivity"]}
-    if w["type"] == "custom":
-        raise InputError(f"scene {values['scene']}: custom water is not supported in scene cases")
-    out = {**values, **from_file}
-    for key in ("width", "height", "isp"):
-        if key in given:
-            out[key] = values[key]
-    for key in ("camera_height_m", "wall_yaw_deg", "relief", "bottom", "texture_seed"):
-        out[key] = None  # the fast scene's geometry keys mean nothing for a scene file
-    return out
+        return {"integrator": "analytic", "spp": 1}
+    return {"integrator": spec.render_integrator, "spp": spec.render_spp}
+
+
+def scene_identity(scene: dict) -> dict:
+    """The part of a checked scene that defines the case: no file paths, no render seed."""
+    ident = json.loads(_canonical(scene))
+    ident["scene"].pop("file", None)
+    ident["scene"].pop("base_dir", None)
+    ident["render"].pop("seed", None)
+    return ident
+
+
+def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
+    """One case from its given keys (``[case]`` and the grid point); ``files`` caches scene files."""
+    from colorshift.sim.scene.spec import check_scene_dict
+
+    given = dict(given)
+    base, path = None, None
+    if given.get("scene"):
+        path = scene_path(spec, given["scene"]).resolve()
+        if path not in files:
+            files[path] = _read_scene_file(path)     # read once per sweep, however many cases use it
+        base = files[path]
+    else:
+        given.pop("scene", None)
+        given.setdefault("texture_seed", spec.seed)
+    raw = case_scene.scene_dict(given, base=base, waters=spec.waters, isps=spec.isp, render=_render_table(spec))
+    scene = check_scene_dict(raw)
+    if path is not None:
+        scene["scene"]["file"] = str(path)
+        scene["scene"]["base_dir"] = str(path.parent)
+    values = case_scene.case_values(scene, given, from_file=base is not None)
+    identity = scene_identity(scene)
+    # How the case is imaged is not what it is: fast and rendered, the same scene draws the same noise.
+    what = {k: v for k, v in identity.items() if k != "render"}
+    case_seed = seeds.derive(spec.seed, "case", seeds.content_label(_canonical(what)))
+    scene["render"]["seed"] = seeds.derive(case_seed, "render") % RENDER_SEED_MODULUS
+    # Known by its file's name, not by where the checkout lies or how the spec spells the path.
+    named = {**values, "scene": Path(str(values["scene"])).name if values["scene"] else ""}
+    ident = {"scene": identity, "values": named, "runner": "fast" if spec.fast else "render",
+             "noise_realisations": spec.noise_realisations, "seed": spec.seed,
+             "resolution_block_px": spec.resolution_block_px,
+             "methods": list(spec.methods), "estimator": spec.estimator_options,
+             "estimator_input": spec.estimator_input, "relative_truth": spec.relative_truth,
+             "align": spec.align, "min_valid_pixels": spec.min_valid_pixels}
+    return Case(index=index, case_id=seeds.content_label(_canonical(ident)), seed=case_seed, values=values,
+                scene=scene)
 
 
 def expand(spec: SweepSpec) -> list[Case]:
-    """The grid's cases in a fixed order (axes in spec order, last axis fastest)."""
+    """The grid's cases in a fixed order (axes in spec order, last axis fastest), each checked."""
     axes = list(spec.grid)
-    defaults = _case_defaults(spec)
+    files: dict = {}
     cases = []
     for i, combo in enumerate(itertools.product(*(spec.grid[a] for a in axes))):
-        values = {**defaults, **spec.case, **dict(zip(axes, combo))}
         try:
-            if values.get("scene"):
-                values = _scene_case(spec, values)
-            resolved = {**values, "water_definition": _resolve_water(spec, values["water"]),
-                        "isp_definition": _resolve_isp(spec, values["isp"])}
-            if values.get("scene"):
-                resolved["scene_path"] = str(_scene_path(spec, values["scene"]).resolve())
-                # The file's contents are part of the case's identity (edit the file, rerun).
-                resolved["scene_sha256"] = hashlib.sha256(Path(resolved["scene_path"]).read_bytes()).hexdigest()
-            else:
-                case_params(resolved)
+            cases.append(build_case(spec, i, {**spec.case, **dict(zip(axes, combo))}, files))
         except (InputError, TypeError) as exc:
             where = ", ".join(f"{a} = {json.dumps(c)}" for a, c in zip(axes, combo))
             raise InputError(f"case {i} ({where}): {exc}") from None
-        # A scene case is known by its file's name and contents, not by where the checkout lies
-        # or how the spec spells the path: the demo, `validate` and a fresh clone draw the same seeds.
-        identity = {k: v for k, v in resolved.items() if k != "scene_path"}
-        if values.get("scene"):
-            identity["scene"] = Path(str(values["scene"])).name
-        ident = {"case": identity, "runner": "fast" if spec.fast else "render",
-                 "render": None if spec.fast else [spec.render_spp, spec.render_integrator],
-                 "noise_realisations": spec.noise_realisations, "seed": spec.seed,
-                 "resolution_block_px": spec.resolution_block_px,
-                 "methods": list(spec.methods), "estimator": spec.estimator_options,
-                 "estimator_input": spec.estimator_input, "relative_truth": spec.relative_truth,
-                 "align": spec.align, "min_valid_pixels": spec.min_valid_pixels}
-        digest = hashlib.sha256(json.dumps(ident, sort_keys=True, default=str).encode()).digest()
-        case_seed = int.from_bytes(hashlib.sha256(
-            json.dumps([spec.seed, identity], sort_keys=True, default=str).encode()).digest()[:8], "little")
-        cases.append(Case(index=i, case_id=digest.hex()[:16], seed=case_seed >> 1, values=values,
-                          resolved=resolved))
     ids = [c.case_id for c in cases]
     if len(set(ids)) != len(ids):
         raise InputError("two cases of the grid are identical")
     return cases
-

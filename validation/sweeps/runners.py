@@ -1,7 +1,8 @@
 """Runners: one sweep case in, an image pair with ground truth and K noise realisations out.
 
-``fast = true`` uses :class:`FastRunner` (the analytic model), ``fast = false`` :class:`RenderRunner`
-(Mitsuba); both return the same :class:`CaseData`.
+``fast = true`` uses :class:`FastRunner`, ``fast = false`` :class:`RenderRunner`; both image the
+case's one checked scene the same way and differ only in the ``render.integrator`` the grid put
+in it (``analytic``, or the sweep's Monte-Carlo integrator). Both return :class:`CaseData`.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from colorshift.validation.sweeps.grid import Case, case_params
+from colorshift.validation.sweeps.grid import Case
 from colorshift.validation.sweeps.spec import SweepSpec
 
 
@@ -35,34 +36,11 @@ class CaseData:
     meta: dict              # of realisation 0
 
 
-class FastRunner:
-    """The analytic model (:mod:`colorshift.validation.cases.fast`)."""
+class SceneRunner:
+    """Images a case's scene (:func:`colorshift.validation.cases.render.image_case`) with the
+    integrator its ``[render]`` table names: the one code path of both runners."""
 
-    name = "fast"
-
-    def check(self):
-        return None
-
-    def run(self, case: Case, *, realisations: int) -> CaseData:
-        from colorshift.validation.cases.fast import fast_case
-
-        params = case_params(case.resolved)
-        fc = fast_case(params, seed=case.seed, realisations=realisations)
-        filt = params.filters[0]
-        reals = tuple(Realisation(*fc.pair(realisation=i, filter=filt), fc.meta(realisation=i, filter=filt))
-                      for i in range(realisations))
-        return CaseData(linear_unfiltered=fc.linear["none"], linear_filtered=fc.linear[filt],
-                        realisations=reals, truth=dict(fc.truth), meta=reals[0].meta)
-
-
-class RenderRunner:
-    """The Mitsuba renderer (:mod:`colorshift.validation.cases.render`): the fast scene with real geometry,
-    or a scene file (case key ``scene``), at the spec's [render] spp and integrator."""
-
-    name = "render"
-
-    def __init__(self, spec: SweepSpec | None = None):
-        self.spec = spec
+    name = "scene"
 
     def check(self):
         from colorshift.sim.render.variants import use_variant
@@ -70,32 +48,28 @@ class RenderRunner:
         use_variant("auto")
 
     def run(self, case: Case, *, realisations: int) -> CaseData:
-        from colorshift.validation.cases.render import render_case
+        from colorshift.validation.cases.render import image_case
 
-        spp = self.spec.render_spp if self.spec else 16
-        integrator = self.spec.render_integrator if self.spec else "beer-lambert"
-        isp = None
-        if case.values.get("scene"):
-            from colorshift.validation.cases.fast import isp_settings
-
-            given = set(self.spec.case) | set(self.spec.grid) if self.spec else set()
-            isp = isp_settings(case.resolved["isp_definition"]) if "isp" in given else None
-            params = None
-        else:
-            params = case_params(case.resolved)
-        out = render_case(case, params=params, spp=spp, integrator=integrator, realisations=realisations,
-                          isp=isp)
+        out = image_case(case.scene, seed=case.seed, realisations=realisations)
         reals = tuple(Realisation(u, f, m) for u, f, m in out["realisations"])
         return CaseData(linear_unfiltered=out["linear_unfiltered"], linear_filtered=out["linear_filtered"],
                         realisations=reals, truth=out["truth"], meta=reals[0].meta)
+
+
+class FastRunner(SceneRunner):
+    """``fast = true``: the analytic model over the scene's meshes (``render.integrator = "analytic"``)."""
+
+    name = "fast"
+
+
+class RenderRunner(SceneRunner):
+    """``fast = false``: Mitsuba, at the sweep's ``[render]`` spp and integrator."""
+
+    name = "render"
 
 
 RUNNERS: dict[str, Callable[[], object]] = {"fast": FastRunner, "render": RenderRunner}
 
 
 def runner_for(spec: SweepSpec):
-    if spec.fast:
-        return RUNNERS["fast"]()
-    factory = RUNNERS["render"]
-    return factory(spec) if factory is RenderRunner else factory()
-
+    return RUNNERS["fast" if spec.fast else "render"]()

@@ -19,18 +19,12 @@ from pathlib import Path
 from colorshift.errors import InputError, check_choice
 
 from colorshift.validation import dmax as dmax_mod
+from colorshift.validation.cases.scene import CASE_KEYS, check_key, flatten
 
 TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisations",
             "resolution_block_px", "relative_truth",
             "align", "estimator_input", "min_valid_pixels", "grid", "case", "waters", "isp",
             "estimator", "dmax", "report", "render", "reference")
-CASE_KEYS = ("depth_m", "range_m", "pitch_deg", "fov_deg", "width", "height", "camera_height_m",
-             "wall_yaw_deg", "relief", "bottom", "texture_seed", "water", "temperature_c",
-             "salinity_psu", "water_source", "scattering", "sun_zenith_deg", "sun_azimuth_deg",
-             "sun_enabled", "sky_enabled", "sky_radiance_560_w_m2_sr_nm", "filter", "camera", "isp",
-             "scene")
-#: With ``scene`` (a scene file, rendered as it is), only these case keys may be given too.
-SCENE_CASE_KEYS = ("scene", "width", "height", "isp")
 RENDER_KEYS = ("spp", "integrator")
 WATER_KEYS = ("type", "source", "chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
               "particle_scattering_550_per_m", "particle_scattering_exponent")
@@ -134,7 +128,7 @@ def load_spec(path, overrides=()) -> SweepSpec:
 
 def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -> SweepSpec:
     """Check a parsed sweep spec (a dict, as from ``tomllib``) and fill in the defaults."""
-    from colorshift.validation.cases.fast import isp_settings
+    from colorshift.sim.scene.spec import SCHEMA, _fill
 
     raw = json.loads(json.dumps(raw, default=str))     # a private, plain copy
     _unknown(raw, TOP_KEYS, "the sweep spec")
@@ -162,15 +156,17 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     if min_valid < 3:
         raise InputError("min_valid_pixels must be at least 3")
 
-    grid = _expect(raw.get("grid", {}), dict, "[grid]")
-    _unknown(grid, CASE_KEYS, "[grid]")
+    grid = flatten(_expect(raw.get("grid", {}), dict, "[grid]"), "[grid]")
+    for axis in grid:
+        check_key(axis, "[grid]")
     for axis, values in grid.items():
         if not isinstance(values, list) or not values:
             raise InputError(f"[grid] {axis} must be a non-empty list of values, not {values!r}")
         if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
             raise InputError(f"[grid] {axis} lists a value twice")
-    case = _expect(raw.get("case", {}), dict, "[case]")
-    _unknown(case, CASE_KEYS, "[case]")
+    case = flatten(_expect(raw.get("case", {}), dict, "[case]"), "[case]")
+    for key in case:
+        check_key(key, "[case]")
     both = sorted(set(grid) & set(case))
     if both:
         raise InputError(f"{both[0]} is in both [grid] and [case]; give it in one of them")
@@ -184,8 +180,10 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     isp = _expect(raw.get("isp", {}), dict, "[isp]")
     for iname, idef in isp.items():
         _expect(idef, dict, f"[isp.{iname}]")
+        if "seed" in idef:
+            raise InputError(f"[isp.{iname}] seed: the sweep derives every noise seed from its seed")
         try:
-            isp_settings(idef)
+            _fill("isp", idef, SCHEMA["isp"])     # the scene's [isp] keys
         except InputError as exc:
             raise InputError(f"[isp.{iname}]: {exc}") from None
     est_opts = _expect(raw.get("estimator", {}), dict, "[estimator]")
@@ -221,7 +219,8 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
         setting = tuple(a for a in grid if a not in PATH_AXES) + ("method",)
     else:
         _expect(setting, list, "[dmax] setting")
-        _unknown(setting, CASE_KEYS + ("method",), "[dmax] setting")
+        _unknown(setting, CASE_KEYS + tuple(a for a in grid if a not in CASE_KEYS) + ("method",),
+                 "[dmax] setting")
         setting = tuple(setting)
     dpath = check_choice(dm.get("path", "depth_plus_range_m"), ("depth_plus_range_m", "true_path_median_m"),
                          name="[dmax] path")
@@ -245,7 +244,8 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     _expect(samples, list, "[report] samples")
     for s in samples:
         _expect(s, dict, "each [report] sample")
-        _unknown(s, CASE_KEYS, "a [report] sample")
+        for key in flatten(s, "a [report] sample"):
+            check_key(key, "a [report] sample")
     max_samples = _expect(rep.get("max_samples", 6), int, "[report] max_samples")
     if not 0 <= max_samples <= 50:
         raise InputError("[report] max_samples must be from 0 to 50")
@@ -263,7 +263,7 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                      min_valid_pixels=min_valid, grid=grid, case=case, waters=waters, isp=isp,
                      estimator_options=est_opts, dmax_criteria=criteria, dmax_setting=setting,
                      dmax_path=dpath, dmax_aggregate=agg, dmax_fit=dfit, report_enabled=rep_enabled,
-                     report_samples=tuple(samples), report_max_samples=max_samples,
+                     report_samples=tuple(flatten(s, "") for s in samples), report_max_samples=max_samples,
                      render_spp=render_spp, render_integrator=render_integrator, reference=reference,
                      raw=raw)
     from colorshift.validation.sweeps.grid import expand

@@ -69,3 +69,16 @@ def test_scene_case_seeds_do_not_depend_on_where_the_files_lie(tmp_path):
     assert cases(copy.parent / "sweeps", "../scenes/smoke.toml") == here
     (copy / "smoke.toml").write_text((copy / "smoke.toml").read_text().replace("[camera]", "[camera]\nyaw_deg = 1.0", 1))
     assert cases(copy.parent / "sweeps", "../scenes/smoke.toml") != here
+
+
+def test_a_scene_file_case_is_the_file_with_the_given_keys():
+    # The thesis sweep's cases are the thesis scene files as `colorshift render --set` would
+    # read them: the sweep changes nothing but what it says (size, [render], the render seed).
+    from colorshift.sim.scene.spec import load_scene
+    from colorshift.validation.sweeps import expand, load_spec
+
+    for c in expand(load_spec(ROOT / "scenes" / "sweeps" / "thesis.toml")):
+        ref = load_scene(c.scene["scene"]["file"], ["camera.width=480", "camera.height=270", "render.spp=32",
+                                                      'render.integrator="beer-lambert"',
+                                                      f"render.seed={c.scene['render']['seed']}"])
+        assert ref == c.scene

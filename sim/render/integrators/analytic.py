@@ -138,7 +138,8 @@ def linear(resolved: ResolvedScene, gt: dict[str, np.ndarray]) -> dict[str, np.n
 
 
 def render(resolved: ResolvedScene, *, variant: str, spp: int, seed: int):
-    """A :class:`colorshift.sim.render.render.RenderResult` of the analytic model (module docstring)."""
+    """A :class:`colorshift.sim.render.render.RenderResult` of the analytic model (module docstring);
+    ``spp`` is accepted for the renderer's signature and unused (the result says 1)."""
     from colorshift.sim.render.render import RenderResult
 
     t0 = time.perf_counter()
@@ -148,4 +149,5 @@ def render(resolved: ResolvedScene, *, variant: str, spp: int, seed: int):
     t2 = time.perf_counter()
     gt = {k: v.astype(np.float32) for k, v in gt.items()}
     timings = {"build_s": t1 - t0, "render_s": t2 - t1, "total_s": t2 - t0}
-    return RenderResult(resolved, images, gt, variant, NAME, int(spp), int(seed), 1, timings)
+    # One ray per pixel whatever render.spp says: the result records what was done.
+    return RenderResult(resolved, images, gt, variant, NAME, 1, int(seed), 1, timings)

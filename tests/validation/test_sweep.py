@@ -203,6 +203,18 @@ def test_wall_above_the_surface_is_refused():
         _case(depth_m=0.5, range_m=5.0, pitch_deg=30.0)
 
 
+def test_scene_key_paths_reach_the_scene_and_results():
+    spec = sw.parse_spec({"fast": True, "case": {**TINY, "camera": {"yaw_deg": 20.0}, "sun.cct_k": 6500.0},
+                          "grid": {"objects.0.material": ["grey50", "grey25"]}})
+    cases = sw.expand(spec)
+    assert [c.scene["objects"][0]["material"] for c in cases] == ["grey50", "grey25"]
+    assert all(c.scene["camera"]["yaw_deg"] == 20.0 and c.scene["sun"]["cct_k"] == 6500.0 for c in cases)
+    assert cases[0].values["camera.yaw_deg"] == 20.0 and cases[0].values["camera"] == "Nikon 5100 (NPL)"
+    assert spec.dmax_setting == ("objects.0.material", "method")
+    with pytest.raises(InputError, match="did you mean 'yaw_deg'"):
+        sw.parse_spec({"fast": True, "case": {"camera.yaw_dge": 1.0}})
+
+
 def test_fast_and_rendered_cases_are_one_scene():
     """fast = true and fast = false build the same checked scene but for [render], resolve it into
     the same meshes, and see the same objects through the same pixel centres."""

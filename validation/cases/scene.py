@@ -53,8 +53,9 @@ CASE_DEFAULTS = {
 SCENE_SECTIONS = tuple(SCHEMA) + ("objects",)
 
 
-def flatten(table: dict, where: str) -> dict:
-    """Case keys with scene tables (``{"camera": {"yaw_deg": 5}}``) as paths (``"camera.yaw_deg"``)."""
+def flatten(table: dict, where: str = "") -> dict:
+    """Case keys with scene tables (``{"camera": {"yaw_deg": 5}}``) as paths (``"camera.yaw_deg"``);
+    ``where`` names the table for messages of callers."""
     out = {}
     for key, value in table.items():
         if isinstance(value, dict) and key in SCENE_SECTIONS:
@@ -112,12 +113,17 @@ def scene_dict(given: dict, *, base: dict | None, waters: dict, isps: dict, rend
         for k, v in isp_table(values["isp"], isps).items():
             _set(raw, f"isp.{k}", v)
     raw["render"] = {**raw.get("render", {}), **render}
+    paths = [k for k in given if "." in k]
+    # Scene keys first (the wall is laid out for the camera they set), then keys of objects.
+    for key in paths:
+        if not key.startswith("objects."):
+            _set(raw, key, given[key])
     if base is None:
         cam = check_scene_dict({**raw, "objects": []})["camera"]
         raw["objects"] = dive_wall.objects(cam, {k: values[k] for k in LAYOUT_KEYS})
-    for key, value in given.items():
-        if "." in key:
-            _set(raw, key, value)
+    for key in paths:
+        if key.startswith("objects."):
+            _set(raw, key, given[key])
     return raw
 
 

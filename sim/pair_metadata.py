@@ -3,7 +3,7 @@
 Every producer of image pairs calls :func:`pair_metadata`: the Mitsuba renderer's output
 (:func:`colorshift.sim.render.output.render_metadata`, which also serves the dataset generator and
 the sweep's rendered cases), the analytic pairs (:func:`colorshift.validation.cases.synthetic.scene_pair`)
-and the fast validation cases (:meth:`colorshift.validation.cases.fast.FastCase.meta`). So the sun,
+and the sweep cases (:func:`colorshift.validation.cases.render.image_case`, fast or rendered). So the sun,
 sky, water and pose sections are computed the same way for all of them, and what it returns has
 passed :meth:`PairMetadata.from_json`'s checks: no producer can write metadata a reader refuses.
 """

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from colorshift import pinhole
+from colorshift import pinhole, seeds
 from colorshift.metadata import SCHEMA_VERSION, PairMetadata, read_metadata
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -61,31 +61,21 @@ def test_analytic_pairs_write_schema_metadata():
     assert processed.isp.seed == 5 and processed.images["filtered"].bit_depth == 16
 
 
-def test_fast_cases_write_schema_metadata():
-    from colorshift.validation.cases.fast import FastCaseParams, fast_case
+@pytest.mark.parametrize("render", [{"integrator": "analytic"}, {"integrator": "beer-lambert", "spp": 2}],
+                         ids=["fast", "rendered"])
+def test_sweep_cases_write_schema_metadata(render):
+    """Fast (analytic) and rendered sweep cases both go through the renderer's one writer."""
+    from colorshift.sim.scene.spec import check_scene_dict
+    from colorshift.validation.cases.render import image_case
+    from colorshift.validation.cases.scene import scene_dict
 
-    case = fast_case(FastCaseParams(width=8, height=6, filters=("flip4-dive", "flip4-deep")), seed=4,
-                     realisations=2)
-    for i, f in ((0, None), (1, "flip4-deep")):
-        meta = _round_trips(case.meta(realisation=i, filter=f))
+    raw = scene_dict({"width": 8, "height": 6, "relief": False}, base=None, waters={}, isps={}, render=render)
+    out = image_case(check_scene_dict(raw), seed=7, realisations=2)
+    for i, (_, _, meta_json) in enumerate(out["realisations"]):
+        meta = _round_trips(meta_json)
         _check_camera(meta)
-        assert meta.seed == case.realisations[i].seed == meta.isp.seed
-        assert meta.filters == ((f or "flip4-dive"),) and set(meta.images) == {"unfiltered", "filtered"}
-        assert meta.water.parameters["scattering"] is True and meta.scene["texture_seed"] == 0
-
-
-def test_rendered_sweep_cases_write_schema_metadata():
-    from types import SimpleNamespace
-
-    from colorshift.validation.cases import fast as fc
-    from colorshift.validation.cases.render import render_case
-
-    p = fc.FastCaseParams(width=8, height=6, relief=False, filters=("flip4-dive", "flip4-deep"))
-    out = render_case(SimpleNamespace(seed=7, values={}), params=p, spp=2, integrator="beer-lambert",
-                      realisations=1)
-    meta = _round_trips(out["realisations"][0][2])
-    assert meta.filters == ("flip4-dive",) and meta.images["filtered"].filter == "flip4-dive"
-    assert meta.isp.seed == int(np.random.SeedSequence([7, 0]).generate_state(1)[0])
+        assert meta.filters == ("flip4-dive",) and meta.images["filtered"].filter == "flip4-dive"
+        assert meta.isp.seed == seeds.derive(7, "noise", i)
 
 
 def test_the_metadata_rebuilds_the_optics():

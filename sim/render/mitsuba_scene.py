@@ -76,7 +76,8 @@ def _envmap_white_560() -> float:
 
 def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
           width: int | None = None, height: int | None = None):
-    """Load the Mitsuba scene; returns (scene, channel_names, integrator_object)."""
+    """Load the Mitsuba scene; returns ``(scene, n_channels)``: the loaded scene and the number of
+    sensor channels (3 per image: the unfiltered one and each filter's)."""
     r = resolved
     spec = r.spec
     pose = r.pose

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from colorshift.sim.camera.sensitivities import read_rgb_csv
-from colorshift.errors import InputError, check_range
+from colorshift.errors import InputError, check_range, suggest
 from colorshift.sim.spectral import GRID_NM
 
 _WL = GRID_NM
@@ -107,10 +107,6 @@ def reflectance(material) -> np.ndarray:
     if name.lower().endswith(".csv"):
         wl, values = read_rgb_csv(Path(name), what="reflectance", columns=("reflectance",), lo=0.0, hi=1.0)
         return np.interp(_WL, wl, values[:, 0])  # held at the end values outside the file
-    import difflib
-
-    close = difflib.get_close_matches(name, MATERIALS, n=1)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise InputError(f"unknown material {name!r}{hint}; choose one of: "
+    raise InputError(f"unknown material {name!r}{suggest(name, MATERIALS)}; choose one of: "
                      + ", ".join(tuple(modelled) + ("colorchecker:<patch>",))
                      + ", a number in [0, 1], or a CSV file with columns wavelength_nm,reflectance")

@@ -12,7 +12,7 @@ from colorshift.sim.camera.response import ImageResponses, image_responses
 from colorshift.sim.camera.sensitivities import Camera, camera as camera_by_name
 from colorshift.errors import InputError
 from colorshift.sim.light.illumination import Illumination, illumination
-from colorshift.sim.water.body import WaterBody, water_body
+from colorshift.sim.water.body import CUSTOM_DEFAULTS, WaterBody, water_body
 from colorshift.sim.scene import geometry
 from colorshift.sim.scene import materials
 
@@ -66,15 +66,10 @@ def camera_pose(cam: dict) -> CameraPose:
 
 def _water(spec_water: dict) -> WaterBody:
     w = dict(spec_water)
-    custom_keys = ("chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
-                   "particle_scattering_550_per_m", "particle_scattering_exponent")
-    custom = {k: w[k] for k in custom_keys} if w["type"] == "custom" else {}
-    if w["type"] != "custom":
-        defaults = {"chlorophyll_mg_m3": 0.0, "cdom_a440_per_m": 0.0, "cdom_slope_per_nm": 0.014,
-                    "particle_scattering_550_per_m": None, "particle_scattering_exponent": 1.0}
-        changed = [k for k in custom_keys if w[k] != defaults[k]]
-        if changed:
-            raise InputError(f"water.{changed[0]} applies only to water.type = 'custom', not {w['type']!r}")
+    given = {k: w[k] for k in CUSTOM_DEFAULTS if w.get(k) is not None}   # unset: the model's defaults
+    if given and w["type"] != "custom":
+        raise InputError(f"water.{next(iter(given))} applies only to water.type = 'custom', not {w['type']!r}")
+    custom = given
     phase_kw = {}
     if w["phase"] == "henyey-greenstein" and w["phase_g"] is not None:
         phase_kw["phase_g"] = w["phase_g"]

@@ -12,13 +12,12 @@ physics and geometry. ``scenes/README.md`` is generated from these tables
 from __future__ import annotations
 
 import copy
-import difflib
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from colorshift.errors import InputError
+from colorshift.errors import InputError, suggest
 
 
 @dataclass(frozen=True)
@@ -55,12 +54,16 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      choices=("fournier-forand", "henyey-greenstein", "petzold")),
         "phase_g": Key("float", None, "Henyey-Greenstein asymmetry g (default 0.924).", -0.999, 0.999),
         "backscatter_fraction": Key("float", None, "Fournier-Forand bb/b (default 0.0183, Petzold).", 1e-4, 0.49),
-        "chlorophyll_mg_m3": Key("float", 0.0, "custom: chlorophyll a, mg/m3.", 0.0, 100.0),
-        "cdom_a440_per_m": Key("float", 0.0, "custom: CDOM absorption at 440 nm, 1/m.", 0.0, 50.0),
-        "cdom_slope_per_nm": Key("float", 0.014, "custom: CDOM spectral slope, 1/nm.", 0.005, 0.03),
+        # The custom keys have no default here: unset, the water model's own defaults apply
+        # (colorshift.sim.water.body.CUSTOM_DEFAULTS, the one place they are defined).
+        "chlorophyll_mg_m3": Key("float", None, "custom: chlorophyll a, mg/m3 (unset: 0).", 0.0, 100.0),
+        "cdom_a440_per_m": Key("float", None, "custom: CDOM absorption at 440 nm, 1/m (unset: 0).", 0.0, 50.0),
+        "cdom_slope_per_nm": Key("float", None, "custom: CDOM spectral slope, 1/nm (unset: 0.014, "
+                                 "Bricaud, Morel & Prieur 1981).", 0.005, 0.03),
         "particle_scattering_550_per_m": Key("float", None, "custom: particle scattering at 550 nm, 1/m "
-                                             "(default from chlorophyll, Gordon & Morel 1983).", 0.0, 50.0),
-        "particle_scattering_exponent": Key("float", 1.0, "custom: spectral exponent n of (550/l)^n.", 0.0, 3.0),
+                                             "(unset: from chlorophyll, Gordon & Morel 1983).", 0.0, 50.0),
+        "particle_scattering_exponent": Key("float", None, "custom: spectral exponent n of (550/l)^n "
+                                            "(unset: 1).", 0.0, 3.0),
     },
     "sun": {
         "enabled": Key("bool", True, "Direct sunlight on or off."),
@@ -203,11 +206,6 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 
 
-def _suggest(name, valid) -> str:
-    close = difflib.get_close_matches(str(name), list(valid), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
 def _check_value(where: str, key: Key, value):
     if value is None:
         return None
@@ -256,7 +254,7 @@ def _check_value(where: str, key: Key, value):
                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in value)):
             raise InputError(f"{where} must be 'none', 'grey-world' or three positive gains, not {value!r}")
     if key.choices is not None and value not in key.choices:
-        raise InputError(f"{where} = {value!r} is not allowed{_suggest(value, key.choices)}; choose one of: "
+        raise InputError(f"{where} = {value!r} is not allowed{suggest(value, key.choices)}; choose one of: "
                          + ", ".join(str(c) for c in key.choices))
     if isinstance(value, (int, float)) and not isinstance(value, bool) and k in ("float", "int"):
         if (key.lo is not None and value < key.lo) or (key.hi is not None and value > key.hi) or value != value:
@@ -270,7 +268,7 @@ def _fill(where: str, table: dict, schema: dict[str, Key]) -> dict:
     unknown = [k for k in table if k not in schema]
     if unknown:
         k = unknown[0]
-        raise InputError(f"unknown key {where}.{k}{_suggest(k, schema)}; valid keys in [{where}]: "
+        raise InputError(f"unknown key {where}.{k}{suggest(k, schema)}; valid keys in [{where}]: "
                          + ", ".join(schema))
     out = {}
     for name, key in schema.items():
@@ -322,7 +320,7 @@ def check_scene_dict(raw: dict) -> dict:
     unknown = [k for k in raw if k not in SCHEMA and k != "objects"]
     if unknown:
         k = unknown[0]
-        raise InputError(f"unknown section [{k}]{_suggest(k, list(SCHEMA) + ['objects'])}; valid sections: "
+        raise InputError(f"unknown section [{k}]{suggest(k, list(SCHEMA) + ['objects'])}; valid sections: "
                          + ", ".join(list(SCHEMA) + ["objects"]))
     if "camera" not in raw:
         raise InputError("missing required section [camera] (needs depth_m and range_m)")
@@ -336,7 +334,7 @@ def check_scene_dict(raw: dict) -> dict:
             raise InputError(f"objects.{i} needs a kind: one of {', '.join(OBJECT_KINDS)}")
         kind = obj["kind"]
         if kind not in OBJECT_SCHEMAS:
-            raise InputError(f"objects.{i}.kind = {kind!r} is not a kind{_suggest(kind, OBJECT_KINDS)}; "
+            raise InputError(f"objects.{i}.kind = {kind!r} is not a kind{suggest(kind, OBJECT_KINDS)}; "
                              f"choose one of: {', '.join(OBJECT_KINDS)}")
         spec["objects"].append(_fill(f"objects.{i}", obj, {**_OBJECT_COMMON, **OBJECT_SCHEMAS[kind]}))
     cam = spec["camera"]

@@ -224,7 +224,7 @@ def test_the_analytic_integrator_is_the_analytic_model_at_pixel_centres():
     pixel centres, images equal to sim.analytic on that geometry, deterministic, and the renderer's
     ground truth and meta keys (the output path of every other integrator)."""
     from colorshift import pinhole
-    from colorshift.sim.render.output import build_meta
+    from colorshift.sim.render.output import process, render_metadata
     from colorshift.sim.render.render import render
 
     resolved = resolve(_spec(render__integrator="analytic"))
@@ -243,5 +243,6 @@ def test_the_analytic_integrator_is_the_analytic_model_at_pixel_centres():
         assert np.allclose(img, ref[name], rtol=1e-4)
     again = render(resolved, progress=False, seed=7)
     assert all(np.array_equal(again.linear[k], res.linear[k]) for k in res.linear)
-    meta = build_meta(res, {k: {} for k in resolved.responses.image_names}, 0)
+    _, isp_meta, isp_seed = process(res)
+    meta = render_metadata(res, isp_meta, isp_seed).to_json()   # the one writer accepts it
     assert meta["render"]["integrator"] == "analytic"

@@ -7,7 +7,6 @@ parsed dict and returns a :class:`SweepSpec`; every case of the grid is expanded
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import math
@@ -16,7 +15,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from colorshift.errors import InputError, check_choice
+from colorshift.errors import InputError, check_choice, suggest
+from colorshift.sim.scene.spec import SCHEMA as SCENE_SCHEMA
 
 from colorshift.validation import dmax as dmax_mod
 from colorshift.validation.cases.scene import CASE_KEYS, check_key, flatten
@@ -26,8 +26,7 @@ TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisation
             "align", "estimator_input", "min_valid_pixels", "grid", "case", "waters", "isp",
             "estimator", "dmax", "report", "render", "reference")
 RENDER_KEYS = ("spp", "integrator")
-WATER_KEYS = ("type", "source", "chlorophyll_mg_m3", "cdom_a440_per_m", "cdom_slope_per_nm",
-              "particle_scattering_550_per_m", "particle_scattering_exponent")
+WATER_KEYS = tuple(SCENE_SCHEMA["water"])     # a [waters.NAME] table takes the scene's [water] keys
 DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit")
 CRITERION_KEYS = ("name", "threshold")
 REPORT_KEYS = ("enabled", "samples", "max_samples")
@@ -43,9 +42,7 @@ PATH_AXES = ("depth_m", "range_m")
 def _unknown(keys, allowed, where: str):
     for k in keys:
         if k not in allowed:
-            close = difflib.get_close_matches(str(k), list(allowed), n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise InputError(f"unknown key {k!r} in {where}{hint}; allowed: {', '.join(allowed)}")
+            raise InputError(f"unknown key {k!r} in {where}{suggest(k, allowed)}; allowed: {', '.join(allowed)}")
 
 
 def _expect(value, types, what: str):

@@ -445,7 +445,8 @@ def run(repeats: int = 15, cpu: int | None = None) -> dict:
     att._TABLE_CACHE.clear()
     bl._MODEL_CACHE.clear()
     bl._SETUP_CACHE.clear()
-    bl._LUT_CACHE.clear()
+    from colorshift.estimator import beer_lambert_passes
+    beer_lambert_passes._LUT_CACHE.clear()
     t0 = time.perf_counter()
     s = bl.setup(u, prior=prior)
     t_setup = time.perf_counter() - t0

@@ -14,6 +14,7 @@ import colorshift.estimator
 from colorshift.validation.priors import prior_from_meta
 from colorshift.estimator import _kernels
 from colorshift.estimator import thesis
+from colorshift.estimator import thesis_uint8
 from colorshift.errors import InputError
 
 pytest.importorskip("numba")
@@ -119,7 +120,7 @@ def test_thesis_replacement_by_chunks_when_positions_overflow(jit, rng, monkeypa
     u, f = _codes(rng, (47, 89))
     ref = jit(False, thesis.estimate, u, f)
     for cap in (0, 3, 10**6):
-        monkeypatch.setattr(thesis, "_NAN_POSITIONS", cap)
+        monkeypatch.setattr(thesis_uint8, "_NAN_POSITIONS", cap)
         _same_thesis(jit(True, thesis.estimate, u, f), ref)
 
 

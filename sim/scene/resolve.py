@@ -66,10 +66,12 @@ def camera_pose(cam: dict) -> CameraPose:
 
 def _water(spec_water: dict) -> WaterBody:
     w = dict(spec_water)
-    given = {k: w[k] for k in CUSTOM_DEFAULTS if w.get(k) is not None}   # unset: the model's defaults
-    if given and w["type"] != "custom":
-        raise InputError(f"water.{next(iter(given))} applies only to water.type = 'custom', not {w['type']!r}")
-    custom = given
+    # The schema fills the custom keys with CUSTOM_DEFAULTS; a value other than its default asks for
+    # custom water, which the other types refuse.
+    changed = [k for k in CUSTOM_DEFAULTS if w.get(k) != CUSTOM_DEFAULTS[k]]
+    if changed and w["type"] != "custom":
+        raise InputError(f"water.{changed[0]} applies only to water.type = 'custom', not {w['type']!r}")
+    custom = {k: w[k] for k in CUSTOM_DEFAULTS} if w["type"] == "custom" else {}
     phase_kw = {}
     if w["phase"] == "henyey-greenstein" and w["phase_g"] is not None:
         phase_kw["phase_g"] = w["phase_g"]

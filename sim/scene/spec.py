@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from colorshift.errors import InputError, suggest
+from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 
 @dataclass(frozen=True)
@@ -54,16 +55,18 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      choices=("fournier-forand", "henyey-greenstein", "petzold")),
         "phase_g": Key("float", None, "Henyey-Greenstein asymmetry g (default 0.924).", -0.999, 0.999),
         "backscatter_fraction": Key("float", None, "Fournier-Forand bb/b (default 0.0183, Petzold).", 1e-4, 0.49),
-        # The custom keys have no default here: unset, the water model's own defaults apply
-        # (colorshift.sim.water.body.CUSTOM_DEFAULTS, the one place they are defined).
-        "chlorophyll_mg_m3": Key("float", None, "custom: chlorophyll a, mg/m3 (unset: 0).", 0.0, 100.0),
-        "cdom_a440_per_m": Key("float", None, "custom: CDOM absorption at 440 nm, 1/m (unset: 0).", 0.0, 50.0),
-        "cdom_slope_per_nm": Key("float", None, "custom: CDOM spectral slope, 1/nm (unset: 0.014, "
-                                 "Bricaud, Morel & Prieur 1981).", 0.005, 0.03),
-        "particle_scattering_550_per_m": Key("float", None, "custom: particle scattering at 550 nm, 1/m "
-                                             "(unset: from chlorophyll, Gordon & Morel 1983).", 0.0, 50.0),
-        "particle_scattering_exponent": Key("float", None, "custom: spectral exponent n of (550/l)^n "
-                                            "(unset: 1).", 0.0, 3.0),
+        # The custom keys' defaults are the water model's own (CUSTOM_DEFAULTS, the one place).
+        "chlorophyll_mg_m3": Key("float", CUSTOM_DEFAULTS["chlorophyll_mg_m3"], "custom: chlorophyll a, mg/m3.",
+                                 0.0, 100.0),
+        "cdom_a440_per_m": Key("float", CUSTOM_DEFAULTS["cdom_a440_per_m"], "custom: CDOM absorption at 440 nm, "
+                               "1/m.", 0.0, 50.0),
+        "cdom_slope_per_nm": Key("float", CUSTOM_DEFAULTS["cdom_slope_per_nm"], "custom: CDOM spectral slope, "
+                                 "1/nm (Bricaud, Morel & Prieur 1981).", 0.005, 0.03),
+        "particle_scattering_550_per_m": Key("float", CUSTOM_DEFAULTS["particle_scattering_550_per_m"],
+                                             "custom: particle scattering at 550 nm, 1/m "
+                                             "(default from chlorophyll, Gordon & Morel 1983).", 0.0, 50.0),
+        "particle_scattering_exponent": Key("float", CUSTOM_DEFAULTS["particle_scattering_exponent"],
+                                            "custom: spectral exponent n of (550/l)^n.", 0.0, 3.0),
     },
     "sun": {
         "enabled": Key("bool", True, "Direct sunlight on or off."),

@@ -5,6 +5,14 @@ water type ("pure", the Jerlov types I ... 9C, or "custom" constituents) at a te
 salinity. The modules below it each implement one published model, named after its source.
 """
 
-from colorshift.sim.water.body import WATER_TYPES, WaterBody, water_body
-
 __all__ = ["WATER_TYPES", "WaterBody", "water_body"]
+
+
+def __getattr__(name):
+    # Lazy (PEP 562): importing one light module of this package (e.g. the constituents' defaults
+    # the scene schema reads) must not load every optical data set behind water_body.
+    if name in __all__:
+        from colorshift.sim.water import body
+
+        return getattr(body, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

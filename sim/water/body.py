@@ -28,14 +28,7 @@ from colorshift.sim.water.seawater_density import check_salinity_psu, check_temp
 
 WATER_TYPES = ("pure",) + jerlov_types.JERLOV_TYPES + ("custom",)
 
-#: Keys a custom water body takes, with defaults.
-CUSTOM_DEFAULTS = {
-    "chlorophyll_mg_m3": 0.0,
-    "cdom_a440_per_m": 0.0,
-    "cdom_slope_per_nm": constituents.CDOM_DEFAULT_SLOPE_PER_NM,
-    "particle_scattering_550_per_m": None,
-    "particle_scattering_exponent": 1.0,
-}
+from colorshift.sim.water.constituents import CUSTOM_DEFAULTS  # noqa: E402,F401  (one place)
 
 
 @dataclass(frozen=True, eq=False)

@@ -53,3 +53,13 @@ def particle_scattering_gordon_morel_1983(wavelength_nm, *, chlorophyll_mg_m3: f
     chl = check_range(chlorophyll_mg_m3, 0.0, 100.0, name="chlorophyll_mg_m3", unit="mg/m3")
     n = check_range(exponent, 0.0, 3.0, name="particle_scattering_exponent")
     return 0.30 * chl**0.62 * (550.0 / np.asarray(wavelength_nm, dtype=float)) ** n
+
+
+#: Keys a custom water body takes, with defaults.
+CUSTOM_DEFAULTS = {
+    "chlorophyll_mg_m3": 0.0,
+    "cdom_a440_per_m": 0.0,
+    "cdom_slope_per_nm": CDOM_DEFAULT_SLOPE_PER_NM,
+    "particle_scattering_550_per_m": None,
+    "particle_scattering_exponent": 1.0,
+}

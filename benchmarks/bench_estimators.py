@@ -7,6 +7,9 @@ fraction of a second; a 60 frame/s video stream leaves 16.7 ms a frame. Targets:
 ``beer-lambert`` each <= 16 ms per 1920 x 1080 pair, >= 100x faster than a literal per-pixel
 loop port, and within 2x of a memory-bandwidth floor measured in the same run.
 
+(One file of ~600 lines on purpose: every figure is measured in one process, on one pair, round
+after round, so that the ratios compare; the loop ports it times against live here too.)
+
 What is timed (medians of ``--repeats`` calls after one warm-up call, ``time.perf_counter``;
 minor page faults per call from ``getrusage``; all cases in turn, round after round, so that
 interference from other processes spreads over them alike):

@@ -26,6 +26,10 @@ Methods (:data:`METHODS`):
                   Needs a prior.
 ``absolute``      absolute range from the camera depth and the optics, or from one known range
                   (:mod:`colorshift.estimator.absolute`); "range_m", "range_sigma_m". Needs a prior.
+
+Baselines (:data:`BASELINES`, :mod:`colorshift.estimator.baselines`), single-image relative maps
+behind the same interface: ``constant`` (no information), ``red-channel`` (Carlevaris-Bianco et al.
+2010), ``udcp`` (underwater dark channel prior, Drews et al. 2013).
 """
 
 from __future__ import annotations
@@ -35,9 +39,9 @@ from colorshift.errors import InputError, suggest
 from colorshift.estimator.prior import OpticsPrior
 from colorshift.estimator.result import EstimateResult
 
-from .options import METHODS
+from .options import BASELINES, METHODS
 
-__all__ = ["METHODS", "EstimateResult", "InputError", "OpticsPrior", "estimate", "get_method"]
+__all__ = ["BASELINES", "METHODS", "EstimateResult", "InputError", "OpticsPrior", "estimate", "get_method"]
 
 
 def get_method(name: str):
@@ -51,8 +55,12 @@ def get_method(name: str):
     if name == "absolute":
         from colorshift.estimator.absolute import estimate as f
         return f
-    raise InputError(f"unknown estimator method {name!r}{suggest(name, METHODS)}; choose one of: "
-                     + ", ".join(METHODS))
+    if name in BASELINES:
+        from colorshift.estimator import baselines
+        return {"constant": baselines.constant, "red-channel": baselines.red_channel,
+                "udcp": baselines.udcp}[name]
+    raise InputError(f"unknown estimator method {name!r}{suggest(name, METHODS + BASELINES)}; choose one "
+                     "of: " + ", ".join(METHODS + BASELINES))
 
 
 def estimate(method: str, unfiltered, filtered, *, prior: OpticsPrior | None = None,

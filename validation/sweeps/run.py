@@ -132,7 +132,7 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     out = Path(out_dir)
     runner = runner_for(spec)
     runner.check()
-    backend = estimate or default_backend()
+    backend = estimate or default_backend(spec.methods)
     methods = spec.methods or backend.methods
     for m in methods:
         check_choice(m, backend.methods, name="estimator method")

@@ -5,8 +5,9 @@ from colorshift.cli.dataset import dataset
 from colorshift.cli.demo import demo
 from colorshift.cli.doctor import doctor
 from colorshift.cli.estimate import estimate
+from colorshift.cli.evaluate import evaluate
 from colorshift.cli.optics import optics
 from colorshift.cli.render import render
 from colorshift.cli.validate import validate
 
-COMMANDS = [optics, render, estimate, validate, demo, dataset, bench, doctor]
+COMMANDS = [optics, render, estimate, validate, evaluate, demo, dataset, bench, doctor]

@@ -4,7 +4,7 @@ Every route ends in :func:`score_map`, on a float32 map: a built-in method, a pl
 holding the same map give the same row, digit for digit. A row carries the metrics of
 :func:`colorshift.validation.metrics.compute` (AbsRel, RMSE, δ, Spearman, ...), the declared
 quantity and the truth it was judged against, ``abs_rel_constant`` (AbsRel of the no-information
-predictor on the same pixels), ``beats_constant`` and ``quantity_check`` (a mis-declared quantity,
+predictor on the same pixels), ``beats_constant`` (AbsRel below :data:`BEATS_CONSTANT_FRACTION` of it) and ``quantity_check`` (a mis-declared quantity,
 in words; also a :class:`QuantityWarning`).
 """
 
@@ -30,6 +30,10 @@ DMAX_CRITERIA = (("spearman", 0.5),)
 DMAX_SETTING = ("water",)
 PREDICTIONS_METHOD = "predictions"
 NAN = float("nan")
+#: ``beats_constant`` is "yes" when AbsRel is below this fraction of the constant predictor's. A
+#: margin, because a relative map's least-squares alignment can always fall back to the constant
+#: (scale 0), so any weak correlation scrapes under it.
+BEATS_CONSTANT_FRACTION = 0.9
 
 
 class QuantityWarning(UserWarning):
@@ -64,7 +68,8 @@ def score_map(pred, truth: dict, quantity: Quantity, *, valid=None, min_valid_pi
     gm = g[mask]
     if np.all(gm > 0):
         row["abs_rel_constant"] = float(np.mean(np.abs(gm - gm.mean()) / gm))
-        row["beats_constant"] = "yes" if row["abs_rel"] < row["abs_rel_constant"] else "no"
+        row["beats_constant"] = ("yes" if row["abs_rel"] < BEATS_CONSTANT_FRACTION * row["abs_rel_constant"]
+                                 else "no")
     note = check_declared(p, truth, mask, quantity)
     if note:
         row["quantity_check"] = note
@@ -135,9 +140,9 @@ def evaluate_dataset(dataset, out_dir, *, methods=None, predictions=None, quanti
         raise InputError("a method is named twice")
     ds = open_dataset(dataset, parts=("ground_truth", "linear" if estimator_input == "linear" else "images")
                       if methods else ("ground_truth",))
-    pred_q = read_quantity(predictions, quantity) if predictions is not None else None
     if predictions is not None and not Path(predictions).is_dir():
         raise InputError(f"prediction folder {predictions} does not exist")
+    pred_q = read_quantity(predictions, quantity) if predictions is not None else None
     backend = default_backend(methods) if methods else None
     indices = [i for i, r in enumerate(ds.rows) if split is None or r.get("split") == split]
     if split is not None and not indices:

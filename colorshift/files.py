@@ -30,6 +30,7 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())     # mkstemp makes it 0600: the file a user gets follows the umask
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

@@ -41,8 +41,8 @@ LOCK_FILE = ".generate.lock"
 #: Files of a sample folder that the checksums leave out (wall-clock time, host facts).
 UNCHECKSUMMED = (TIMING_JSON,)
 
-#: What each ground-truth map is. Pixel values are averages over the pixel's samples, and 0 where
-#: the ray hit nothing (so a pixel half on an object has valid = 0.5 and half its range).
+#: What each ground-truth map is. Pixel values are averages over the pixel's samples where valid = 1,
+#: and 0 where valid = 0 (the pixel's samples saw nothing, or more than one object).
 GROUND_TRUTH_MAPS = {
     "range": {"kind": "distance from the camera's centre of projection to the seen point, along the pixel's ray",
               "unit": "m"},
@@ -57,8 +57,8 @@ GROUND_TRUTH_MAPS = {
     "normal.Y": {"kind": "surface normal facing the camera, world y (forward)", "unit": "unit vector component"},
     "normal.Z": {"kind": "surface normal facing the camera, world z (up)", "unit": "unit vector component"},
     "object_id": {"kind": "object id (legend: meta.json objects; default the 1-based [[objects]] position), "
-                           "0 = nothing", "unit": "index"},
-    "material": {"kind": "0-based index into meta.json materials, -1 = nothing", "unit": "index"},
+                           "0 = nothing; read as uint16", "unit": "index"},
+    "material": {"kind": "0-based index into meta.json materials, -1 = nothing; read as int16", "unit": "index"},
     "valid": {"kind": "1 where every sample of the pixel hit one and the same object, else 0 (then every "
                       "other map is 0)", "unit": "0 or 1"},
 }
@@ -76,7 +76,7 @@ ROLES = {
 
 BASE_COLUMNS = ("index", "sample_id", "dir", "grid_point", "repeat", "seed_root", "seed_spawn_key",
                 "render_seed", "isp_seed", "depth_m", "range_m", "water_type", "width", "height", "spp",
-                "integrator", "filters")
+                "integrator", "filters", "split", "K", "camera_to_world")
 TAIL_COLUMNS = ("files", "n_files", "bytes", "ground_truth_maps")
 VERSION_PACKAGES = ("colorshift", "mitsuba", "drjit", "numpy", "colour-science", "jerlov", "trimesh")
 
@@ -135,6 +135,8 @@ def sample_record(plan, meta: dict, files: dict) -> dict:
                     "water_type": scene["water"]["type"], "width": scene["camera"]["width"],
                     "height": scene["camera"]["height"], "spp": scene["render"]["spp"],
                     "integrator": scene["render"]["integrator"], "filters": list(scene["camera"]["filters"])},
+        "split": plan.split,
+        "camera": {"K": meta["camera"]["K"], "camera_to_world": meta["camera"]["camera_to_world"]},
         "images": meta["images"],
         "files": files,
         "versions": meta["versions"],
@@ -174,7 +176,9 @@ def manifest_row(root: Path, record: dict, sample_json_sha256: str, sample_json_
            "seed_spawn_key": record["seeds"]["spawn_key"][0], "render_seed": record["seeds"]["render"],
            "isp_seed": record["seeds"]["isp"], "depth_m": float(s["depth_m"]), "range_m": float(s["range_m"]),
            "water_type": s["water_type"], "width": s["width"], "height": s["height"], "spp": s["spp"],
-           "integrator": s["integrator"], "filters": ",".join(s["filters"])}
+           "integrator": s["integrator"], "filters": ",".join(s["filters"]), "split": record["split"],
+           # JSON text of the 3 x 3 intrinsics (px) and the 4 x 4 camera-to-world pose (m, OpenCV axes)
+           "K": json.dumps(record["camera"]["K"]), "camera_to_world": json.dumps(record["camera"]["camera_to_world"])}
     for k, v in record["params"].items():
         row[f"param.{k}"] = v
     for col, (role, which) in ROLES.items():

@@ -15,7 +15,8 @@ Three entry points, so that nobody needs to know the folder layout:
       for s in datasets.open("out/smoke"):
           pair = s.linear["unfiltered"], s.linear["filtered"]     # H x W x 3 float32
           truth = s.ground_truth["range"]                          # H x W float32, m
-          s.params, s.seeds, s.meta                                # what made it
+          K, pose = s.K, s.camera_to_world                         # 3 x 3 (px), 4 x 4 (m), OpenCV
+          s.split, s.params, s.seeds, s.meta                       # train/val/test, what made it
 
 The layout and what the checksums cover are in :mod:`colorshift.validation.datasets.manifest`.
 """
@@ -56,11 +57,29 @@ class Sample:
     row: dict                               # the manifest row
     linear: dict[str, np.ndarray]           # "unfiltered", "filtered", "filtered-<f>" -> H x W x 3 float32
     images: dict[str, np.ndarray]           # same keys -> H x W x 3 uint8 or uint16 (after the ISP)
-    ground_truth: dict[str, np.ndarray]     # GROUND_TRUTH_MAPS names -> H x W float32
+    ground_truth: dict[str, np.ndarray]     # GROUND_TRUTH_MAPS names -> H x W float32; object_id uint16,
+                                            # material int16 (LABEL_TYPES)
 
     @property
     def scene(self) -> dict:
         return self.meta["scene"]
+
+    @property
+    def K(self) -> np.ndarray:   # noqa: N802  the name every vision library uses
+        """3 x 3 intrinsics (px), OpenCV convention: pixel (row i, column j) has its centre at
+        (u, v) = (j + 0.5, i + 0.5), and K⁻¹ (u, v, 1) is its ray with z = 1 in camera axes."""
+        return np.asarray(self.meta["camera"]["K"], dtype=np.float64)
+
+    @property
+    def camera_to_world(self) -> np.ndarray:
+        """4 x 4 camera-to-world pose (m): OpenCV camera axes (x right, y down, z forward) to world
+        axes (z up, the surface at z = 0; docs/design.md section 6)."""
+        return np.asarray(self.meta["camera"]["camera_to_world"], dtype=np.float64)
+
+    @property
+    def split(self) -> str:
+        """train, val or test (the manifest's split column)."""
+        return str(self.row.get("split", ""))
 
     @property
     def metadata(self):
@@ -110,7 +129,7 @@ class Dataset:
             if "images" in self.parts:
                 images[role] = imageio.read_image(folder / info["file"])
         if "ground_truth" in self.parts:
-            truth = imageio.read_exr(folder / meta["ground_truth"]["file"])
+            truth = _labels_as_integers(imageio.read_exr(folder / meta["ground_truth"]["file"]))
         return Sample(index=row["index"], sample_id=row["sample_id"], path=folder, params=record["params"],
                       seeds=record["seeds"], meta=meta, row=row, linear=linear, images=images,
                       ground_truth=truth)
@@ -119,6 +138,18 @@ class Dataset:
     def params(self) -> list[dict]:
         """Every sample's parameters, without reading any image."""
         return [{k[len("param."):]: v for k, v in r.items() if k.startswith("param.")} for r in self.rows]
+
+
+#: Label maps and their integer type; ground_truth.exr stores them as float32, exact for these
+#: small integers. object_id: 0 = nothing; material: -1 = nothing (hence signed).
+LABEL_TYPES = {"object_id": np.uint16, "material": np.int16}
+
+
+def _labels_as_integers(truth: dict) -> dict:
+    for k, typ in LABEL_TYPES.items():
+        if k in truth:
+            truth[k] = np.rint(truth[k]).astype(typ)
+    return truth
 
 
 def open_dataset(root, *, parts=PARTS) -> Dataset:

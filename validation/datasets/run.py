@@ -99,9 +99,10 @@ def dataset_info(spec: DatasetSpec) -> dict:
 def _check_resumable(out: Path, info: dict) -> None:
     old = read_dataset_json(out)
     if old.get("spec_sha256") != info["spec_sha256"]:
-        what = ("root seed" if old.get("root_seed") != info["root_seed"] else
+        from colorshift.validation.datasets.spec import spec_difference
+        what = (f"spec ({spec_difference(old.get('spec') or {}, info['spec'])})" if old.get("spec") != info["spec"] else
                 "base scene" if old.get("base_scene", {}).get("sha256") != info["base_scene"]["sha256"]
-                else "spec")
+                else f"root seed ({old.get('root_seed')} -> {info['root_seed']})")
         raise InputError(f"{out} holds a dataset made with a different {what}; use another --out "
                          "(or delete it) to make this one")
     if old.get("code_sha256") != info["code_sha256"]:

@@ -48,7 +48,9 @@ import numpy as np
 from colorshift.errors import InputError, suggest
 from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Key, apply_override, check_scene_dict
 
-TOP_KEYS = ("name", "description", "scene", "seed", "samples_per_point", "set", "grid", "random")
+TOP_KEYS = ("name", "description", "scene", "seed", "samples_per_point", "split", "set", "grid", "random")
+#: Split fractions when the spec has no [split] table.
+DEFAULT_SPLIT = (("train", 0.8), ("val", 0.1), ("test", 0.1))
 DISTRIBUTIONS = ("uniform", "log_uniform", "integers", "choice")
 #: Keys a dataset derives per sample unless the spec names them itself.
 SEED_KEYS = ("render.seed", "isp.seed")
@@ -95,6 +97,7 @@ class DatasetSpec:
     set: dict = field(default_factory=dict)      # key -> value
     grid: dict = field(default_factory=dict)     # key -> list of values, spec order
     random: tuple = ()                           # RandomKey, spec order
+    split: tuple = DEFAULT_SPLIT                 # (name, fraction), spec order, fractions sum to 1
     raw: dict = field(default_factory=dict, repr=False)  # the spec file, parsed
 
     @property
@@ -138,6 +141,7 @@ class SamplePlan:
     root_seed: int
     scene: dict                 # the checked scene; scene.file and scene.base_dir portable
     base_dir: str               # absolute folder of the base scene (mesh files are relative to it)
+    split: str = ""             # train / val / test (split_of(sample_id, spec.split))
 
     @property
     def seeds(self) -> dict:
@@ -339,10 +343,50 @@ def parse_dataset_spec(raw: dict, *, path: Path, seed: int | None = None) -> Dat
     spec = DatasetSpec(name=raw.get("name", path.stem), description=raw.get("description", ""), path=path,
                        scene_ref=scene_ref, scene_path=scene_path, scene_text=scene_text, base_raw=base_raw,
                        root_seed=root, samples_per_point=spp, set=sets, grid=grid, random=tuple(randoms),
-                       raw=raw)
+                       split=_parse_split(raw.get("split")), raw=raw)
     if spec.n_samples > MAX_SAMPLES:
         raise InputError(f"the dataset spec makes {spec.n_samples} samples; at most {MAX_SAMPLES}")
     return spec
+
+
+def _parse_split(table) -> tuple:
+    if table is None:
+        return DEFAULT_SPLIT
+    if not isinstance(table, dict) or not table:
+        raise InputError(f"[split] must be a table of fractions such as {{ train = 0.8, val = 0.1, test = 0.1 }}, "
+                         f"not {table!r}")
+    out = []
+    for name, frac in table.items():
+        if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0 <= frac <= 1:
+            raise InputError(f"[split] {name} must be a fraction from 0 to 1, not {frac!r}")
+        out.append((str(name), float(frac)))
+    total = sum(f for _, f in out)
+    if abs(total - 1.0) > 1e-9:
+        raise InputError(f"[split] fractions must sum to 1, not {total:g} ({', '.join(f'{n} = {f:g}' for n, f in out)})")
+    return tuple(out)
+
+
+def split_of(sample_id: str, split) -> str:
+    """The split of a sample: u = the first 8 bytes of sha256(sample_id) / 2^64 in [0, 1), then the
+    first split whose cumulative fraction exceeds u. It depends on the id alone: stable under resume,
+    under other seeds, and under adding samples (a new id never moves an old one)."""
+    u = int.from_bytes(hashlib.sha256(sample_id.encode()).digest()[:8], "big") / 2.0**64
+    acc = 0.0
+    for name, frac in split:
+        acc += frac
+        if u < acc:
+            return name
+    return split[-1][0]
+
+
+def spec_difference(old: dict, new: dict) -> str:
+    """The top-level keys in which two parsed dataset specs differ, in words (for refusals)."""
+    keys = [k for k in dict.fromkeys([*old, *new]) if old.get(k) != new.get(k)]
+    shown = []
+    for k in keys[:3]:
+        a, b = json.dumps(old.get(k), sort_keys=True, default=str), json.dumps(new.get(k), sort_keys=True, default=str)
+        shown.append(f"{k}: {a[:60]} -> {b[:60]}")
+    return "; ".join(shown) + (f" and {len(keys) - 3} more" if len(keys) > 3 else "")
 
 
 # --- one sample ---------------------------------------------------------------------------------
@@ -406,4 +450,5 @@ def plan_sample(spec: DatasetSpec, index: int) -> SamplePlan:
     return SamplePlan(index=index, sample_id=spec.sample_id(index), grid_point=point, repeat=repeat,
                       params=params, render_seed=scene["render"]["seed"],
                       isp_seed=scene["isp"]["seed"] if scene["isp"]["seed"] is not None else scene["render"]["seed"],
-                      root_seed=spec.root_seed, scene=scene, base_dir=str(spec.scene_path.parent))
+                      root_seed=spec.root_seed, scene=scene, base_dir=str(spec.scene_path.parent),
+                      split=split_of(spec.sample_id(index), spec.split))

@@ -122,6 +122,7 @@ def _render_sample(job: SampleJob) -> dict:
         timing.update({"backend": job.backend, "sample_s": time.perf_counter() - t0,
                        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
         timing_path.write_text(json.dumps(timing, indent=1))
+        share_with_group(tmp)
         fsync_folder_files(tmp)
 
     try:
@@ -134,6 +135,17 @@ def _render_sample(job: SampleJob) -> dict:
             return _summary(plan, "exists", t0)
         raise
     return _summary(plan, "rendered", t0)
+
+
+def share_with_group(folder: Path) -> None:
+    """Folder and files as the umask allows (mkdtemp and mkstemp make them 0700 / 0600, which
+    colleagues on a shared disk cannot read)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(folder, 0o777 & ~mask)
+    for p in folder.iterdir():
+        if p.is_file():
+            os.chmod(p, 0o666 & ~mask)
 
 
 def _summary(plan, status: str, t0: float) -> dict:

@@ -200,6 +200,15 @@ def test_png16_predictions_use_the_stated_scale(smoke, tmp_path, run_cli):
     code, _, err = run_cli("evaluate", smoke, "--out", tmp_path / "o2", "--predictions", pred, "--quantity",
                            "range", "--no-report")                                # wrong scale: 1 mm
     assert all(float(r["abs_rel"]) > 0.4 for r in _rows(tmp_path / "o2"))
+    # --split keeps the samples of one split (the manifest's column)
+    code, _, err = run_cli("evaluate", smoke, "--out", tmp_path / "o3", "--predictions", pred, "--quantity",
+                           "range", "--png-scale-m", "0.002", "--split", "val", "--no-report")
+    assert code == 0, err
+    rows = _rows(tmp_path / "o3")
+    assert rows and {r["split"] for r in rows} == {"val"} and len(rows) < 8
+    code, _, err = run_cli("evaluate", smoke, "--out", tmp_path / "o4", "--predictions", pred, "--quantity",
+                           "range", "--split", "tset")
+    assert code == 2 and "no sample of split 'tset'" in err
 
 
 def test_baselines_declare_relative_maps_and_the_constant_has_no_ranking():

@@ -2,7 +2,8 @@
 
 ``quantity = "relative"``: the primary map against the true ``relative_truth`` (range by default)
 after alignment (``align``); ``"path"``: against the true total path (sun path + range), unaligned;
-``"range"``: against the true range, unaligned. Metrics are those of
+``"range"``: against the true range, unaligned (the mapping is the public contract of
+:mod:`colorshift.validation.quantities`). Metrics are those of
 :mod:`colorshift.validation.metrics` on the first noise realisation; with ``noise_realisations >= 2``
 the range resolution (:mod:`colorshift.validation.resolution`) uses the pixel-wise spread over
 realisations, with one intercept per material of the ground truth.
@@ -17,6 +18,7 @@ import numpy as np
 from colorshift.errors import InputError
 
 from colorshift.validation.metrics import METRIC_KEYS, compute, spearman
+from colorshift.validation.quantities import from_result
 from colorshift.validation.resolution import block_mean, one_hot, range_resolution
 from colorshift.validation.sweeps.backend import EstimatorBackend, _check_result
 from colorshift.validation.sweeps.runners import CaseData, Realisation
@@ -87,8 +89,9 @@ def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
         results.append(res)
     res0 = results[0]
     truth_valid = np.asarray(data.truth["valid"], bool)
-    truth_key = {"relative": spec.relative_truth, "path": "path", "range": "range"}[res0.quantity]
-    align = spec.align if res0.quantity == "relative" else "none"
+    q = from_result(res0, relative_truth=spec.relative_truth)     # the public quantity contract
+    truth_key = q.truth_key
+    align = spec.align if q.scale == "relative" else q.align      # the sweep may pick "median"
     g = np.asarray(data.truth[truth_key], float)
     pred = np.asarray(res0.maps[res0.primary], float)
     mask = truth_valid & np.asarray(res0.valid, bool)

@@ -207,7 +207,10 @@ def range_resolution(estimates, *, range_m, path_m, depth_m=None, mask=None, gro
             sigma = float(np.sqrt(resid @ resid / dof))
         out["sigma"][b] = sigma
         out["slope"][b] = slope
-        out["res"][b] = sigma / abs(slope) if slope != 0 else np.inf
+        # A map that does not change at all carries no range signal: its fitted slope is round-off
+        # (~1e-17) and its sigma 0, whose ratio 0 would read as perfect resolution.
+        flat = np.ptp(mean_map[sel]) == 0
+        out["res"][b] = sigma / abs(slope) if slope != 0 and not flat else np.inf
         fits.append(fit)
     return ResolutionCurve(noise=mode, n_realisations=k, path_edges_m=edges, path_m=out["path"],
                            n_pixels=counts, noise_sigma=out["sigma"], slope_per_m=out["slope"],

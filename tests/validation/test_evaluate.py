@@ -223,3 +223,20 @@ def test_baselines_declare_relative_maps_and_the_constant_has_no_ranking():
     from colorshift.errors import InputError
     with pytest.raises(InputError, match="odd"):
         estimate("udcp", u, u, patch_px=4)
+
+
+def test_a_constant_map_has_no_range_resolution():
+    """Regression: the constant predictor got resolution 0 m (sigma 0 over a round-off slope) and so
+    passed every resolution D_max criterion; a map that does not change has infinite resolution."""
+    from colorshift.validation.resolution import range_resolution
+
+    rng = np.random.default_rng(3)
+    r = rng.uniform(1.0, 8.0, (30, 40))
+    depth = rng.uniform(2.0, 10.0, (30, 40))
+    flat = np.full((3, 30, 40), 0.7)
+    res = range_resolution(flat, range_m=r, path_m=r + depth, depth_m=depth, min_pixels=4)
+    assert np.isinf(res.resolution_m[0])
+    # negative control: a map that follows range, with noise, has a finite resolution near sigma/slope
+    noisy = 2.0 * r[None] + rng.normal(0.0, 0.1, (3, 30, 40))
+    good = range_resolution(noisy, range_m=r, path_m=r + depth, depth_m=depth, min_pixels=4)
+    assert 0.03 < good.resolution_m[0] < 0.08

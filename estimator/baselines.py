@@ -31,11 +31,10 @@ import numpy as np
 from colorshift.errors import InputError
 
 from colorshift.estimator.inputs import check_image
+# The baseline names: one list, in options (get_method knows them; they are not in METHODS, so the
+# committed sweep references, which run METHODS by default, are unchanged).
+from colorshift.estimator.options import BASELINES  # noqa: F401
 from colorshift.estimator.result import EstimateResult
-
-#: The baseline methods (:func:`colorshift.estimator.get_method` knows them; not in METHODS, so the
-#: committed sweep references, which run METHODS by default, are unchanged).
-from colorshift.estimator.options import BASELINES  # noqa: E402,F401  one list, in options
 
 
 def _as_float(image) -> np.ndarray:

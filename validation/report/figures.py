@@ -14,8 +14,18 @@ from pathlib import Path
 
 import numpy as np
 
-DPI = 80
+DPI = 100                 # a 13.5 in figure is 1350 px: shown 1:1 on a 1400 px page, 8 pt text is 11 px
+WIDTH_IN = 13.5           # the full page width; every figure is at most this wide
 NAN = float("nan")
+
+# Okabe & Ito (2008) colour-blind-safe palette: one colour per method across the whole report.
+PALETTE = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442", "#000000")
+MASKED_COLOUR = "#b0b0b0"   # masked (invalid) pixels in every map, with a legend patch
+THESIS_BAND = (10.3, 13.3)  # the thesis's D_max,l (m of path), shaded wherever path is an axis
+
+RC = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "xtick.labelsize": 9,
+      "ytick.labelsize": 9, "legend.fontsize": 9, "figure.titlesize": 11, "lines.antialiased": True,
+      "savefig.facecolor": "white"}
 
 
 def _plt():
@@ -24,7 +34,28 @@ def _plt():
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
+    plt.rcParams.update(RC)
     return plt
+
+
+def colours(names) -> dict:
+    """A fixed colour per name, in first-seen order (call with every method of the report once)."""
+    return {n: PALETTE[i % len(PALETTE)] for i, n in enumerate(dict.fromkeys(names))}
+
+
+def water_colours(waters) -> dict:
+    """Jerlov types from clearest to most turbid, a sequential colour map (clear = blue)."""
+    plt = _plt()
+    w = list(dict.fromkeys(waters))
+    cmap = plt.get_cmap("viridis")
+    return {x: cmap(0.15 + 0.7 * i / max(1, len(w) - 1)) for i, x in enumerate(w)}
+
+
+def text_colour(rgba) -> str:
+    """Black or white, whichever reads on a cell of colour ``rgba`` (relative luminance)."""
+    r, g, b = (float(c) for c in rgba[:3])
+    lum = 0.2126 * r + 0.7152 * g + 0.0722 * b
+    return "black" if lum > 0.45 else "white"
 
 
 def png(fig) -> bytes:
@@ -83,7 +114,7 @@ def pair_figure(s: Sample) -> bytes:
     im = s.meta.get("images", {})
     u = display_rgb(s.unfiltered, im.get("unfiltered", {}))
     f = display_rgb(s.filtered, im.get("filtered", {}))
-    fig, ax = plt.subplots(1, 3, figsize=(12, 2.8))
+    fig, ax = plt.subplots(1, 3, figsize=(WIDTH_IN, 3.4), layout="constrained")
     ax[0].imshow(u)
     ax[0].set_title("unfiltered")
     ax[1].imshow(f)
@@ -91,25 +122,47 @@ def pair_figure(s: Sample) -> bytes:
     d = f[..., 0] - u[..., 0]
     lim = max(float(np.abs(d).max()), 1e-6)
     h = ax[2].imshow(d, cmap="RdBu_r", vmin=-lim, vmax=lim)
-    ax[2].set_title("difference, red: filtered - unfiltered")
-    fig.colorbar(h, ax=ax[2], fraction=0.03)
+    ax[2].set_title("red channel: filtered - unfiltered")
+    fig.colorbar(h, ax=ax[2], fraction=0.05, label="display value")
     for a in ax:
         a.set_axis_off()
     return png(fig)
 
 
+OBJECT_NAMES = {0: "none (water)", 1: "wall", 2: "bottom", 3: "relief"}
+
+
+def _mask_patch(label="masked / no value"):
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=MASKED_COLOUR, edgecolor="0.3", label=label)
+
+
 def truth_figure(s: Sample) -> bytes:
+    """The true range, path and depth (m) and the object ids with a legend of the classes."""
     plt = _plt()
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
     keys = [k for k in ("range", "path", "depth", "object_id") if k in s.truth]
-    fig, ax = plt.subplots(1, len(keys), figsize=(3.4 * len(keys), 2.4))
-    ax = np.atleast_1d(ax)
-    units = {"range": "m", "path": "m", "depth": "m", "object_id": "0 none 1 wall 2 bottom 3 relief"}
-    for a, k in zip(ax, keys):
-        h = a.imshow(np.asarray(s.truth[k], float), cmap="viridis" if k != "object_id" else "tab10",
-                     vmin=0 if k == "object_id" else None, vmax=9 if k == "object_id" else None)
-        a.set_title(f"true {k} ({units[k]})", fontsize=9)
+    fig, ax = plt.subplots(1, len(keys), figsize=(WIDTH_IN, 3.0), layout="constrained", squeeze=False)
+    for a, k in zip(ax[0], keys):
+        z = np.asarray(s.truth[k], float)
+        if k == "object_id":
+            ids = sorted({int(x) for x in np.unique(z[np.isfinite(z)])})
+            cmap = ListedColormap([PALETTE[i % len(PALETTE)] for i in range(max(ids, default=0) + 1)])
+            a.imshow(z, cmap=cmap, vmin=-0.5, vmax=max(ids, default=0) + 0.5, interpolation="nearest")
+            a.set_title("true object id")
+            handles = [Patch(facecolor=PALETTE[i % len(PALETTE)], label=f"{i} {OBJECT_NAMES.get(i, '')}")
+                       for i in ids]
+            a.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+        else:
+            cm = plt.get_cmap("viridis").copy()
+            cm.set_bad(MASKED_COLOUR)
+            h = a.imshow(np.ma.masked_invalid(z), cmap=cm)
+            a.set_title(f"true {k} (m)")
+            fig.colorbar(h, ax=a, fraction=0.05, label="m")
         a.set_axis_off()
-        fig.colorbar(h, ax=a, fraction=0.04)
     return png(fig)
 
 
@@ -117,40 +170,114 @@ def _masked(m: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.ma.masked_where(~(np.asarray(valid, bool) & np.isfinite(m)), m)
 
 
-def maps_figure(s: Sample) -> bytes:
+def truth_for(s: Sample, d: dict, relative_truth: str = "range") -> tuple[str, np.ndarray]:
+    """The ground-truth map a method's primary map is judged against (as the sweep does): its own
+    quantity (path, range) for absolute maps, the sweep's ``relative_truth`` for relative ones."""
+    q = str(d.get("quantity", ""))
+    key = q if q in ("path", "range") else relative_truth
+    return key, np.asarray(s.truth[key if key in s.truth else "range"], float)
+
+
+def aligned_map(s: Sample, m: str, relative_truth: str = "range") -> tuple[np.ndarray, str, np.ndarray, str]:
+    """(prediction in m, how it was put in m, truth, truth key) of method ``m``: absolute maps as
+    they are; relative ones after the signed least-squares scale and shift the metrics use."""
+    from colorshift.validation.metrics import align_prediction
+
+    d = s.methods[m]
+    p = np.asarray(d["maps"][d["primary"]], float)
+    key, g = truth_for(s, d, relative_truth)
+    ok = np.asarray(d["valid"], bool) & np.isfinite(p) & np.isfinite(g)
+    if "valid" in s.truth:
+        ok &= np.asarray(s.truth["valid"], bool)
+    out = np.full(p.shape, np.nan)
+    if ok.sum() < 2:
+        return out, "no valid pixels", g, key
+    if d.get("quantity") in ("path", "range"):
+        out[ok] = p[ok]
+        return out, "as estimated (m)", g, key
+    a, sc, sh = align_prediction(int(d.get("sense", 1)) * p[ok], g[ok], align="scale_shift")
+    out[ok] = a
+    return out, f"aligned ({sc:.3g} x + {sh:.3g} m)", g, key
+
+
+def maps_figure(s: Sample, method_colour: dict | None = None, relative_truth: str = "range") -> bytes:
+    """Per method one row: its primary map as estimated, the same in metres (aligned where
+    relative) beside the ground truth on one colour scale, and the error (prediction - truth)."""
     plt = _plt()
     methods = list(s.methods)
-    fig, ax = plt.subplots(1, len(methods), figsize=(3.6 * len(methods), 2.5), squeeze=False)
-    for a, m in zip(ax[0], methods):
+    fig, ax = plt.subplots(len(methods), 4, figsize=(WIDTH_IN, 2.9 * len(methods)), squeeze=False,
+                           layout="constrained")
+    cm = plt.get_cmap("viridis").copy()
+    cm.set_bad(MASKED_COLOUR)
+    cd = plt.get_cmap("RdBu_r").copy()
+    cd.set_bad(MASKED_COLOUR)
+    for row, m in zip(ax, methods):
         d = s.methods[m]
-        mp = _masked(np.asarray(d["maps"][d["primary"]], float), d["valid"])
-        # Colours span the 1st-99th percentile: a few outlying pixels must not flatten the map.
-        lo, hi = (np.percentile(mp.compressed(), [1, 99]) if mp.count() else (None, None))
-        h = a.imshow(mp, cmap="viridis", vmin=lo, vmax=hi)
+        raw = _masked(np.asarray(d["maps"][d["primary"]], float), d["valid"])
+        lo, hi = (np.percentile(raw.compressed(), [1, 99]) if raw.count() else (None, None))
+        h = row[0].imshow(raw, cmap=cm, vmin=lo, vmax=hi)
         sense = "larger = farther" if d["sense"] == 1 else "larger = nearer"
-        a.set_title(f"{m}: {d['primary']} ({d['quantity']}, {sense})", fontsize=8)
-        a.set_axis_off()
-        fig.colorbar(h, ax=a, fraction=0.04)
+        row[0].set_title(f"{m}: {d['primary']}\n({d['quantity']}, {sense})", loc="left",
+                         color=(method_colour or {}).get(m, "black"))
+        fig.colorbar(h, ax=row[0], fraction=0.05)
+        pred, how, g, key = aligned_map(s, m, relative_truth)
+        gv = np.ma.masked_invalid(g)
+        vlo, vhi = (np.percentile(gv.compressed(), [1, 99]) if gv.count() else (None, None))
+        row[1].imshow(np.ma.masked_invalid(pred), cmap=cm, vmin=vlo, vmax=vhi)
+        row[1].set_title(f"prediction, {how}", loc="left")
+        h2 = row[2].imshow(gv, cmap=cm, vmin=vlo, vmax=vhi)
+        row[2].set_title(f"ground truth: {key} (m)", loc="left")
+        fig.colorbar(h2, ax=row[1:3], fraction=0.03, label="m")
+        err = np.ma.masked_invalid(pred - g)
+        lim = float(np.percentile(np.abs(err.compressed()), 99)) if err.count() else 1.0
+        h3 = row[3].imshow(err, cmap=cd, vmin=-lim or -1, vmax=lim or 1)
+        med = float(np.median(np.abs(err.compressed()))) if err.count() else NAN
+        row[3].set_title(f"error: prediction - truth\n(median |error| {med:.2g} m)", loc="left")
+        fig.colorbar(h3, ax=row[3], fraction=0.05, label="m")
+        for a in row:
+            a.set_axis_off()
+    fig.legend(handles=[_mask_patch()], loc="outside lower left", frameon=False)
     return png(fig)
 
 
-def _mesh(ax, z: np.ndarray, valid, title: str):
-    """Height = value, clipped to its 1st-99th percentile (the thesis likewise set outlying
-    pixels to a nominal value); invalid pixels at the lowest value."""
+MESH_CELLS = (48, 27)      # a mesh shows shape: block means on at most this many cells (x, y)
+
+
+def decimate(z: np.ndarray, valid, cells=MESH_CELLS) -> np.ndarray:
+    """Block means of the valid values of ``z`` on at most ``cells`` (x, y) blocks; NaN where a
+    block has no valid pixel."""
+    z = np.where(np.asarray(valid, bool) & np.isfinite(z), z, np.nan)
     h, w = z.shape
-    zz = np.where(np.asarray(valid, bool) & np.isfinite(z), z, np.nan)
+    by, bx = max(1, math.ceil(h / cells[1])), max(1, math.ceil(w / cells[0]))
+    ny, nx = math.ceil(h / by), math.ceil(w / bx)
+    pad = np.full((ny * by, nx * bx), np.nan)
+    pad[:h, :w] = z
+    blocks = pad.reshape(ny, by, nx, bx)
+    n = np.isfinite(blocks).sum(axis=(1, 3))
+    s = np.nansum(blocks, axis=(1, 3))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, s / np.maximum(n, 1), np.nan)
+
+
+def _mesh(ax, z: np.ndarray, valid, title: str, zlabel: str = "value"):
+    """Height = value, block-averaged (:func:`decimate`) and clipped to its 1st-99th percentile
+    (the thesis likewise set outlying pixels to a nominal value); empty blocks at the lowest value."""
+    h, w = z.shape
+    zz = decimate(np.asarray(z, float), valid)
     if np.all(np.isnan(zz)):
-        ax.set_title(title + " (no valid pixels)", fontsize=8)
+        ax.set_title(title + " (no valid pixels)")
         return
     lo, hi = np.nanpercentile(zz, [1, 99])
     zz = np.clip(np.where(np.isnan(zz), lo, zz), lo, hi)
-    x, y = np.meshgrid(np.arange(w), np.arange(h)[::-1])
-    ax.plot_surface(x, y, zz, cmap="viridis", linewidth=0.1, edgecolor=(0, 0, 0, 0.3),
-                    antialiased=False, rstride=max(1, math.ceil(h / 30)), cstride=max(1, math.ceil(w / 50)))
-    ax.set_title(title, fontsize=8)
-    ax.view_init(elev=35, azim=-70)
-    ax.set_xticks([])
-    ax.set_yticks([])
+    ny, nx = zz.shape
+    x, y = np.meshgrid(np.linspace(0, w, nx), np.linspace(h, 0, ny))
+    ax.plot_surface(x, y, zz, cmap="viridis", linewidth=0.2, edgecolor=(0, 0, 0, 0.25), antialiased=True)
+    ax.set_title(title)
+    ax.view_init(elev=30, azim=-65)
+    ax.set_xlabel("x (px)", labelpad=-6)
+    ax.set_ylabel("y (px)", labelpad=-6)
+    ax.set_zlabel(zlabel, labelpad=2)
+    ax.tick_params(axis="both", labelsize=8, pad=-2)
 
 
 def meshes_figure(s: Sample) -> bytes:
@@ -159,18 +286,23 @@ def meshes_figure(s: Sample) -> bytes:
     plt = _plt()
     methods = list(s.methods)
     n = len(methods) + 1
-    fig = plt.figure(figsize=(3.6 * n, 3.2))
-    ax = fig.add_subplot(1, n, 1, projection="3d")
-    _mesh(ax, -np.asarray(s.truth["range"], float), s.truth["valid"], "truth: -range (up = nearer)")
+    cols = min(n, 4)
+    rows = math.ceil(n / cols)
+    fig = plt.figure(figsize=(WIDTH_IN, 3.6 * rows), layout="constrained")
+    ax = fig.add_subplot(rows, cols, 1, projection="3d")
+    _mesh(ax, -np.asarray(s.truth["range"], float), s.truth["valid"], "truth: -range (up = nearer)",
+          "-range (m)")
     for i, m in enumerate(methods):
         d = s.methods[m]
-        ax = fig.add_subplot(1, n, i + 2, projection="3d")
+        ax = fig.add_subplot(rows, cols, i + 2, projection="3d")
         _mesh(ax, np.asarray(d["maps"][d["primary"]], float), d["valid"],
-              f"{m}: {d['primary']} (" + ("up = farther" if d["sense"] == 1 else "up = nearer") + ")")
+              f"{m}: {d['primary']}\n(" + ("up = farther" if d["sense"] == 1 else "up = nearer") + ")",
+              f"{d['primary']}")
     return png(fig)
 
 
 CHANNELS = ("green", "blue", "red", "rgb")          # the thesis's Fig. 35 order (a)-(d)
+CHANNEL_COLOURS = {"red": "#D55E00", "green": "#009E73", "blue": "#0072B2", "rgb": "#000000"}
 
 
 def channels_figure(s: Sample, method: str) -> bytes | None:
@@ -180,10 +312,10 @@ def channels_figure(s: Sample, method: str) -> bytes | None:
     if not have:
         return None
     plt = _plt()
-    fig = plt.figure(figsize=(3.6 * len(have), 3.2))
+    fig = plt.figure(figsize=(WIDTH_IN, 3.6), layout="constrained")
     for i, c in enumerate(have):
         ax = fig.add_subplot(1, len(have), i + 1, projection="3d")
-        _mesh(ax, np.asarray(d["maps"][c], float), d["valid"], f"({'abcd'[i]}) {method}: {c}")
+        _mesh(ax, np.asarray(d["maps"][c], float), d["valid"], f"({'abcd'[i]}) {method}: {c}", c)
     return png(fig)
 
 
@@ -200,9 +332,15 @@ def _setting_label(row: dict, keys) -> str:
     return ", ".join(f"{k} {row[k]}" for k in keys) if keys else "all"
 
 
+def _short(label: str) -> str:
+    return "" if label == "all" else label
+
+
 def heatmap_figure(rows: list, *, method: str, metric: str, panel_keys, water_key: str = "water",
                    cmap: str = "viridis", vmin=None, vmax=None) -> bytes | None:
-    """``metric`` over depth x range: one panel per water type (columns) and setting (rows)."""
+    """``metric`` over depth x range: one panel per water type (columns) and setting (rows);
+    cells without a case are blank (grey) with no number; each number in a colour that reads on
+    its cell."""
     rows = [r for r in rows if r["method"] == method]
     if not rows:
         return None
@@ -211,110 +349,351 @@ def heatmap_figure(rows: list, *, method: str, metric: str, panel_keys, water_ke
     depths = sorted({_num(r["depth_m"]) for r in rows})
     ranges = sorted({_num(r["range_m"]) for r in rows})
     plt = _plt()
-    fig, ax = plt.subplots(len(panels), len(waters), figsize=(2.6 * len(waters) + 1, 2.2 * len(panels)),
-                           squeeze=False)
+    cols = len(waters)
+    fig, ax = plt.subplots(len(panels), cols,
+                           figsize=(min(WIDTH_IN, 2.4 * cols + 2.2), 0.35 * len(depths) * len(panels) + 1.4
+                                    + 0.5 * len(panels)),
+                           squeeze=False, layout="constrained")
     vals = np.array([_num(r[metric]) for r in rows])
     finite = vals[np.isfinite(vals)]
     lo = vmin if vmin is not None else (float(finite.min()) if finite.size else 0.0)
     hi = vmax if vmax is not None else (float(finite.max()) if finite.size else 1.0)
+    cm = plt.get_cmap(cmap).copy()
+    cm.set_bad("#eeeeee")
+    norm = plt.Normalize(lo, hi if hi > lo else lo + 1)
     h = None
     for i, pl in enumerate(panels):
         for j, w in enumerate(waters):
-            grid = np.full((len(depths), len(ranges)), np.nan)
+            cells: dict = {}
             for r in rows:
                 if r.get(water_key, "") == w and _setting_label(r, panel_keys) == pl:
-                    grid[depths.index(_num(r["depth_m"])), ranges.index(_num(r["range_m"]))] = _num(r[metric])
+                    cells.setdefault((depths.index(_num(r["depth_m"])), ranges.index(_num(r["range_m"]))),
+                                     []).append(_num(r[metric]))
+            grid = np.full((len(depths), len(ranges)), np.nan)
+            for (y, x), v in cells.items():
+                v = [q for q in v if math.isfinite(q)]
+                grid[y, x] = float(np.median(v)) if v else np.nan
             a = ax[i, j]
-            h = a.imshow(np.ma.masked_invalid(grid), origin="lower", cmap=cmap, vmin=lo, vmax=hi,
-                         aspect="auto")
-            a.set_xticks(range(len(ranges)), [f"{x:g}" for x in ranges], fontsize=7)
-            a.set_yticks(range(len(depths)), [f"{x:g}" for x in depths], fontsize=7)
+            h = a.imshow(np.ma.masked_invalid(grid), origin="lower", cmap=cm, norm=norm, aspect="auto")
+            a.set_xticks(range(len(ranges)), [f"{x:g}" for x in ranges])
+            a.set_yticks(range(len(depths)), [f"{x:g}" for x in depths])
             if i == len(panels) - 1:
-                a.set_xlabel("range (m)", fontsize=8)
+                a.set_xlabel("range (m)")
             if j == 0:
-                a.set_ylabel(f"{pl}\ndepth (m)", fontsize=7)
+                a.set_ylabel((_short(pl) + "\n" if _short(pl) else "") + "depth (m)")
             if i == 0:
-                a.set_title(f"Jerlov {w}" if w else "", fontsize=9)
+                a.set_title(f"Jerlov {w}" if w else "")
             for (y, x), v in np.ndenumerate(grid):
-                a.text(x, y, "nan" if np.isnan(v) else f"{v:.2f}", ha="center", va="center", fontsize=6,
-                       color="k", bbox=dict(boxstyle="round,pad=0.1", fc="w", ec="none", alpha=0.5))
-    fig.suptitle(f"{method}: {metric} over depth x range", fontsize=10, y=1.02)
+                if (y, x) not in cells:
+                    continue
+                txt = "n/a" if np.isnan(v) else f"{v:.2f}"
+                col = "black" if np.isnan(v) else text_colour(cm(norm(v)))
+                a.text(x, y, txt, ha="center", va="center", fontsize=8, color=col)
+    fig.suptitle(f"{method}: {metric} over depth x range (grey: no case; n/a: case without a value)")
     if h is not None:
-        fig.colorbar(h, ax=ax, fraction=0.02)
+        fig.colorbar(h, ax=ax, fraction=0.03, label=metric)
     return png(fig)
+
+
+def _quantiles(p: np.ndarray, v: np.ndarray):
+    up = np.unique(p)
+    q = np.full((len(up), 3), np.nan)
+    for k, x in enumerate(up):
+        vv = v[(p == x) & np.isfinite(v)]
+        if vv.size:
+            q[k] = np.percentile(vv, [25, 50, 75])
+    return up, q
 
 
 def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criterion: str,
                 panel_keys, water_key: str = "water", log: bool = False, path_key: str = "path_m",
-                threshold: float | None = None) -> bytes | None:
-    """``metric`` against total path, one line per water type, D_max marked (dashed) and the
-    criterion's threshold (dotted)."""
+                threshold: float | None = None, aggregate: str = "median", fit: str = "isotonic",
+                method_colour: str | None = None) -> bytes | None:
+    """``metric`` against total path, one colour per water type: the cases (dots), their median
+    per path (line) with the interquartile band, the fit the D_max is read from (thick step
+    line), the D_max (dashed, vertical) and the criterion's threshold (dotted)."""
+    from colorshift.validation import dmax as dm
+
     rows = [r for r in rows if r["method"] == method]
-    if not rows:
+    if not rows or not any(path_key in r for r in rows):
         return None
     panels = list(dict.fromkeys(_setting_label(r, panel_keys) for r in rows))
     waters = list(dict.fromkeys(r.get(water_key, "") for r in rows))
+    wc = water_colours(waters)
+    try:
+        crit = dm.criterion(criterion)
+    except Exception:
+        crit = None
     plt = _plt()
-    fig, ax = plt.subplots(1, len(panels), figsize=(4.0 * len(panels), 3.0), squeeze=False)
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    cols = min(len(panels), 4)
+    nrow = math.ceil(len(panels) / cols)
+    fig, ax = plt.subplots(nrow, cols, figsize=(WIDTH_IN, 3.4 * nrow + 0.8), squeeze=False,
+                           layout="constrained", sharey=True)
+    for a in ax.flat[len(panels):]:
+        a.set_visible(False)
     for i, pl in enumerate(panels):
-        a = ax[0, i]
-        for j, w in enumerate(waters):
+        a = ax.flat[i]
+        for w in waters:
             sel = [r for r in rows if r.get(water_key, "") == w and _setting_label(r, panel_keys) == pl]
-            p = np.array([_num(r[path_key]) for r in sel])
-            v = np.array([_num(r[metric]) for r in sel])
+            if not sel:
+                continue
+            p = np.array([_num(r.get(path_key)) for r in sel])
+            v = np.array([_num(r.get(metric)) for r in sel])
             if log:
                 v = np.where(v > 0, v, np.nan)
-            order = np.argsort(p)
-            c = colours[j % len(colours)]
-            a.plot(p[order], v[order], "o", ms=3, color=c, alpha=0.6, label=f"{w}")
-            # median per path
-            up = np.unique(p)
-            med = [np.nanmedian(v[p == x]) if np.isfinite(v[p == x]).any() else np.nan for x in up]
-            a.plot(up, med, "-", color=c, lw=1)
+            c = wc[w]
+            a.plot(p, v, "o", ms=3.5, color=c, alpha=0.45, mec="none")
+            up, q = _quantiles(p, v)
+            a.fill_between(up, q[:, 0], q[:, 2], color=c, alpha=0.18, lw=0)
+            a.plot(up, q[:, 1], "-", color=c, lw=1.2, label=f"Jerlov {w}" if w else "cases")
+            if crit is not None and fit == "isotonic" and np.isfinite(p).all() and p.size:
+                raw_v = np.array([_num(r.get(crit.metric)) for r in sel])
+                try:
+                    paths, comb, counts = dm._combine(p, raw_v, crit, aggregate)
+                    fitted = dm.isotonic_median(comb, counts, increasing=crit.direction == "at_most")
+                    fitted = np.where(np.isfinite(fitted), fitted, np.nan)
+                    if log:
+                        fitted = np.where(fitted > 0, fitted, np.nan)
+                    a.step(paths, fitted, where="mid", color=c, lw=2.6, alpha=0.85)
+                except Exception:
+                    pass
             for d in dmax_rows:
                 if d["method"] == method and d["criterion"] == criterion and d.get(water_key, "") == w \
                         and _setting_label(d, panel_keys) == pl:
-                    dm = _num(d["d_max_m"])
-                    if math.isfinite(dm):
-                        a.axvline(dm, color=c, ls="--", lw=1)
-        if log and not any(_num(r[metric]) > 0 for r in rows if _setting_label(r, panel_keys) == pl):
+                    dmx = _num(d["d_max_m"])
+                    if math.isfinite(dmx):
+                        a.axvline(dmx, color=c, ls="--", lw=1.2)
+        if log and not any(_num(r.get(metric)) > 0 for r in rows if _setting_label(r, panel_keys) == pl):
             a.text(0.5, 0.5, f"no positive {metric}\n(0 = no noise)", transform=a.transAxes,
-                   ha="center", va="center", fontsize=8)
+                   ha="center", va="center")
         if threshold is not None:
-            a.axhline(threshold, color="k", ls=":", lw=1)
-        a.axvspan(10.3, 13.3, color="0.85", zorder=0, label="thesis D_max,l 10.3-13.3 m")
-        if log:
+            a.axhline(threshold, color="k", ls=":", lw=1.2)
+        a.axvspan(*THESIS_BAND, color="0.88", zorder=0)
+        if log and any(_num(r.get(metric)) > 0 for r in rows):
             a.set_yscale("log")
-        a.set_xlabel(f"{path_key} (m)", fontsize=8)
-        a.set_ylabel(metric, fontsize=8)
-        a.set_title(pl, fontsize=8)
-        if i == 0:
-            a.legend(fontsize=6)
-    fig.suptitle(f"{method}: {metric} against path (dashed: D_max by {criterion})", fontsize=10, y=1.03)
+        a.set_xlabel(f"{path_key} (m)")
+        if i % cols == 0:
+            a.set_ylabel(metric)
+        a.set_title(_short(pl) or method, color=method_colour or "black")
+        a.grid(alpha=0.3)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Line2D([], [], color=wc[w], lw=1.2, marker="o", ms=4, label=f"Jerlov {w}" if w else "cases")
+               for w in waters]
+    handles += [Patch(facecolor="0.5", alpha=0.3, label="25-75 % of cases"),
+                Line2D([], [], color="0.3", lw=2.6, label=f"{fit} fit (D_max read here)"),
+                Line2D([], [], color="0.3", ls="--", label="D_max"),
+                Line2D([], [], color="k", ls=":", label=f"threshold {threshold:g}" if threshold is not None
+                       else "threshold"),
+                Patch(facecolor="0.88", label="thesis D_max,l 10.3-13.3 m")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 6), frameon=False)
+    fig.suptitle(f"{method}: {metric} against path (D_max by {criterion})")
     return png(fig)
 
 
 def channel_path_figure(rows: list, *, method: str, path_key: str = "path_m") -> bytes | None:
-    """Spearman of each per-channel map against path (the quantitative side of Fig. 35)."""
+    """Spearman of each of this method's per-channel maps against path (the quantitative side of
+    Fig. 35); only the maps this method returned, each in its channel's colour."""
     rows = [r for r in rows if r["method"] == method]
-    cols = sorted({k for r in rows for k in r if k.startswith("spearman_map_")})
+    cols = sorted({k for r in rows for k, v in r.items() if k.startswith("spearman_map_")
+                   and isinstance(v, float) and math.isfinite(v)})
     if not rows or not cols:
         return None
     plt = _plt()
-    fig, a = plt.subplots(figsize=(5.5, 3.2))
+    fig, a = plt.subplots(figsize=(8.0, 3.8), layout="constrained")
+    extra = iter(PALETTE[3:])
     for c in cols:
-        p = np.array([_num(r[path_key]) for r in rows])
+        p = np.array([_num(r.get(path_key)) for r in rows])
         v = np.array([_num(r.get(c)) for r in rows])
-        up = np.unique(p)
-        med = [np.nanmedian(v[p == x]) if np.isfinite(v[p == x]).any() else np.nan for x in up]
+        up, q = _quantiles(p, v)
         name = c[len("spearman_map_"):]
-        colour = {"red": "tab:red", "green": "tab:green", "blue": "tab:blue", "rgb": "k"}.get(name)
-        a.plot(up, med, "-o", ms=3, label=name, color=colour)
+        colour = CHANNEL_COLOURS.get(name) or next(extra, "0.4")
+        a.fill_between(up, q[:, 0], q[:, 2], color=colour, alpha=0.15, lw=0)
+        a.plot(up, q[:, 1], "-o", ms=4, label=name, color=colour)
     a.axhline(0, color="0.5", lw=0.8)
-    a.axvspan(10.3, 13.3, color="0.85", zorder=0)
+    a.axvspan(*THESIS_BAND, color="0.88", zorder=0)
     a.set_xlabel(f"{path_key} (m)")
-    a.set_ylabel("Spearman (median over cases)")
-    a.set_title(f"{method}: per-map rank correlation with true distance", fontsize=9)
-    a.legend(fontsize=7)
+    a.set_ylabel("Spearman (median, 25-75 % band)")
+    a.set_title(f"{method}: per-map rank correlation with true distance")
+    fig.legend(loc="outside right upper", frameon=False)
+    a.grid(alpha=0.3)
+    return png(fig)
+
+
+# --- D_max ------------------------------------------------------------------------------------
+
+def interval_columns(dmax_rows: list) -> tuple[str, str] | None:
+    """The (low, high) columns of a D_max interval in ``dmax.csv`` where it has them (any pair of
+    names starting with d_max/dmax and ending in lo/low/lower and hi/high/upper, ``_m`` allowed)."""
+    keys = list(dict.fromkeys(k for r in dmax_rows for k in r))
+    import re
+
+    def find(ends):
+        for k in keys:
+            base = k[:-2] if k.endswith("_m") else k
+            if re.match(r"^d_?max", base) and re.search(rf"[_-]({ends})$", base):
+                return k
+        return None
+
+    lo, hi = find("lo|low|lower|ci_lo|ci_low"), find("hi|high|upper|ci_hi|ci_high")
+    return (lo, hi) if lo and hi else None
+
+
+def dmax_value(d: dict) -> tuple[float, str]:
+    """(number to plot, words) of one dmax.csv row: the D_max where crossed; the longest path
+    tested (a lower bound) where not reached; the shortest (an upper bound) where it fails
+    everywhere."""
+    out = str(d.get("outcome", ""))
+    v = _num(d.get("d_max_m"))
+    if math.isfinite(v):
+        return v, f"{v:.1f}"
+    if out == "not-reached":
+        p = _num(d.get("path_max_m"))
+        return p, f"> {p:g}"
+    if out == "fails-everywhere":
+        p = _num(d.get("path_min_m"))
+        return p, f"< {p:g}"
+    return NAN, "n/a"
+
+
+def dmax_matrix_figure(dmax_rows: list, *, criterion: str, row_key: str, col_key: str,
+                       method: str | None = None, title: str = "") -> bytes | None:
+    """D_max (m of path) as a matrix: ``row_key`` values down, ``col_key`` values across (e.g.
+    pipeline x water type), the number (and interval where dmax.csv has one) in every cell."""
+    sel = [d for d in dmax_rows if d.get("criterion") == criterion and (method is None or d["method"] == method)]
+    if not sel:
+        return None
+    rk = list(dict.fromkeys(str(d.get(row_key, "")) for d in sel))
+    ck = list(dict.fromkeys(str(d.get(col_key, "")) for d in sel))
+    iv = interval_columns(sel)
+    grid = np.full((len(rk), len(ck)), np.nan)
+    text = [["" for _ in ck] for _ in rk]
+    for d in sel:
+        i, j = rk.index(str(d.get(row_key, ""))), ck.index(str(d.get(col_key, "")))
+        v, t = dmax_value(d)
+        grid[i, j] = v
+        if iv and math.isfinite(_num(d.get(iv[0]))) and math.isfinite(_num(d.get(iv[1]))):
+            t += f"\n[{_num(d[iv[0]]):.1f}, {_num(d[iv[1]]):.1f}]"
+        text[i][j] = t
+    plt = _plt()
+    fig, a = plt.subplots(figsize=(min(WIDTH_IN, 1.3 * len(ck) + 3.2), 0.62 * len(rk) + 1.6),
+                          layout="constrained")
+    cm = plt.get_cmap("cividis").copy()
+    cm.set_bad("#eeeeee")
+    fin = grid[np.isfinite(grid)]
+    norm = plt.Normalize(float(fin.min()) if fin.size else 0, float(fin.max()) if fin.size and
+                         fin.max() > fin.min() else (float(fin.min()) + 1 if fin.size else 1))
+    h = a.imshow(np.ma.masked_invalid(grid), cmap=cm, norm=norm, aspect="auto")
+    for (i, j), v in np.ndenumerate(grid):
+        a.text(j, i, text[i][j], ha="center", va="center", fontsize=9,
+               color="black" if np.isnan(v) else text_colour(cm(norm(v))))
+    a.set_xticks(range(len(ck)), [f"Jerlov {c}" if col_key == "water" else c for c in ck])
+    a.set_yticks(range(len(rk)), rk)
+    a.set_xlabel(col_key)
+    a.set_ylabel(row_key)
+    a.set_title(title or f"D_max (m of path) by {criterion}" + (f", {method}" if method else ""))
+    fig.colorbar(h, ax=a, fraction=0.04, label="D_max (m)")
+    return png(fig)
+
+
+def dmax_bars_figure(dmax_rows: list, *, criterion: str, group_key: str, bar_key: str,
+                     bar_colours: dict, method: str | None = None, title: str = "") -> bytes | None:
+    """D_max per ``group_key`` (water type), one bar per ``bar_key`` (pipeline or method), with
+    the interval as error bars where dmax.csv has one; a hatched bar ending in an arrow where
+    D_max was not reached (the bar is a lower bound), a hatched stub where it fails everywhere."""
+    sel = [d for d in dmax_rows if d.get("criterion") == criterion and (method is None or d["method"] == method)]
+    if not sel:
+        return None
+    groups = list(dict.fromkeys(str(d.get(group_key, "")) for d in sel))
+    bars = list(dict.fromkeys(str(d.get(bar_key, "")) for d in sel))
+    iv = interval_columns(sel)
+    plt = _plt()
+    fig, a = plt.subplots(figsize=(min(WIDTH_IN, 1.6 * len(groups) * max(1, len(bars) / 3) + 3.5), 4.0),
+                          layout="constrained")
+    width = 0.8 / max(1, len(bars))
+    for b_i, b in enumerate(bars):
+        for g_i, g in enumerate(groups):
+            ds = [d for d in sel if str(d.get(group_key, "")) == g and str(d.get(bar_key, "")) == b]
+            if not ds:
+                continue
+            d = ds[0]
+            v, _ = dmax_value(d)
+            if not math.isfinite(v):
+                continue
+            x = g_i - 0.4 + width * (b_i + 0.5)
+            out = str(d.get("outcome", ""))
+            bound = out in ("not-reached", "fails-everywhere")
+            a.bar(x, v, width * 0.92, color=bar_colours.get(b, "0.5"), alpha=0.45 if bound else 1.0,
+                  hatch="//" if bound else None, edgecolor="0.2", lw=0.6)
+            if out == "not-reached":
+                a.annotate("", (x, v * 1.08), (x, v), arrowprops=dict(arrowstyle="->", color="0.2"))
+            if iv:
+                lo, hi = _num(d.get(iv[0])), _num(d.get(iv[1]))
+                if math.isfinite(lo) and math.isfinite(hi):
+                    a.errorbar(x, v, yerr=[[max(0.0, v - lo)], [max(0.0, hi - v)]], color="k", capsize=3, lw=1)
+    from matplotlib.patches import Patch
+
+    a.axhspan(*THESIS_BAND, color="0.85", zorder=0)
+    a.set_xticks(range(len(groups)), [f"Jerlov {g}" if group_key == "water" else g for g in groups])
+    a.set_ylabel("D_max (m of path)")
+    a.set_xlim(-0.5, len(groups) - 0.5)
+    a.grid(axis="y", alpha=0.3)
+    handles = [Patch(facecolor=bar_colours.get(b, "0.5"), edgecolor="0.2", label=b) for b in bars]
+    handles += [Patch(facecolor="white", edgecolor="0.2", hatch="//", label="bound only (not reached / fails everywhere)"),
+                Patch(facecolor="0.85", label="thesis D_max,l 10.3-13.3 m")]
+    fig.legend(handles=handles, loc="outside right upper", frameon=False)
+    a.set_title(title or (f"D_max by {criterion}" + (f", {method}" if method else "")
+                          + ("" if iv else " (no interval computed)")))
+    return png(fig)
+
+
+def boundary_figure(dmax_rows: list, rows: list, *, criterion: str, panel_key: str | None,
+                    method: str | None = None, water_key: str = "water") -> bytes | None:
+    """The depth-range working boundary: in each panel (a pipeline) one line per water type,
+    depth + range = D_max, below which the criterion holds; the tested (depth, range) grid as
+    grey dots."""
+    sel = [d for d in dmax_rows if d.get("criterion") == criterion and (method is None or d["method"] == method)]
+    if not sel or not rows:
+        return None
+    panels = list(dict.fromkeys(str(d.get(panel_key, "")) for d in sel)) if panel_key else [""]
+    waters = list(dict.fromkeys(str(d.get(water_key, "")) for d in sel))
+    wc = water_colours(waters)
+    depths = np.array(sorted({_num(r.get("depth_m")) for r in rows}))
+    ranges = np.array(sorted({_num(r.get("range_m")) for r in rows}))
+    if not (np.isfinite(depths).all() and np.isfinite(ranges).all()) or not depths.size:
+        return None
+    plt = _plt()
+    cols = min(len(panels), 4)
+    nrow = math.ceil(len(panels) / cols)
+    fig, ax = plt.subplots(nrow, cols, figsize=(WIDTH_IN, 3.3 * nrow + 0.7), squeeze=False,
+                           layout="constrained", sharex=True, sharey=True)
+    for a in ax.flat[len(panels):]:
+        a.set_visible(False)
+    rr, dd = np.meshgrid(ranges, depths)
+    r_hi = float(ranges.max()) * 1.05
+    for i, pl in enumerate(panels):
+        a = ax.flat[i]
+        a.plot(rr.ravel(), dd.ravel(), "o", color="0.6", ms=3)
+        for w in waters:
+            ds = [d for d in sel if str(d.get(water_key, "")) == w and (not panel_key or str(d.get(panel_key, "")) == pl)]
+            if not ds:
+                continue
+            v, t = dmax_value(ds[0])
+            if not math.isfinite(v):
+                continue
+            x = np.linspace(0, r_hi, 50)
+            y = v - x
+            ls = "-" if math.isfinite(_num(ds[0].get("d_max_m"))) else ":"
+            a.plot(x, y, ls, color=wc[w], lw=2, label=f"Jerlov {w}: {t} m")
+        a.set_xlim(0, r_hi)
+        a.set_ylim(0, float(depths.max()) * 1.08)
+        a.set_title(pl or "all")
+        a.set_xlabel("range (m)")
+        if i % cols == 0:
+            a.set_ylabel("camera depth (m)")
+        a.legend(loc="upper right", fontsize=8, frameon=True, framealpha=0.8)
+        a.grid(alpha=0.3)
+    fig.suptitle(f"Working boundary by {criterion}" + (f", {method}" if method else "")
+                 + ": below each line, depth + range < D_max (dotted: bound only); grey dots: cases run")
     return png(fig)

@@ -5,7 +5,9 @@
 #
 # 1. System packages (only where we are root and apt-get exists): a Python >= 3.11 with venv,
 #    and libLLVM >= 16, which Dr.Jit's LLVM backend needs (Debian 12's default LLVM 14/15
-#    aborts with "Cannot select ... fmaximum"; see docs/design.md section 4).
+#    aborts with "Cannot select ... fmaximum"; see docs/design.md section 4), and Chromium,
+#    in which tests/validation/test_report_browser.py opens report.html (through Playwright,
+#    from the test extra; without Chromium that test skips and says why).
 # 2. The virtual environment and every Python dependency, the project installed editable.
 #
 # Without root it skips step 1 and says what is missing; the package then falls back to the
@@ -33,6 +35,7 @@ python_ok() {
 need=()
 python_ok || need+=(python3 python3-venv python3-dev)
 have_llvm16 || need+=(libllvm19)
+command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || need+=(chromium)
 if [ ${#need[@]} -gt 0 ]; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         say "installing system packages: ${need[*]}"

@@ -22,6 +22,7 @@ NAN = float("nan")
 PALETTE = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#F0E442", "#000000")
 MASKED_COLOUR = "#b0b0b0"   # masked (invalid) pixels in every map, with a legend patch
 THESIS_BAND = (10.3, 13.3)  # the thesis's D_max,l (m of path), shaded wherever path is an axis
+THESIS_COLOUR = "#f3e6c4"
 
 RC = {"font.size": 10, "axes.titlesize": 10, "axes.labelsize": 10, "xtick.labelsize": 9,
       "ytick.labelsize": 9, "legend.fontsize": 9, "figure.titlesize": 11, "lines.antialiased": True,
@@ -224,7 +225,7 @@ def maps_figure(s: Sample, method_colour: dict | None = None, relative_truth: st
         gv = np.ma.masked_invalid(g)
         vlo, vhi = (np.percentile(gv.compressed(), [1, 99]) if gv.count() else (None, None))
         row[1].imshow(np.ma.masked_invalid(pred), cmap=cm, vmin=vlo, vmax=vhi)
-        row[1].set_title(f"prediction, {how}", loc="left")
+        row[1].set_title(f"prediction in m\n{how}", loc="left")
         h2 = row[2].imshow(gv, cmap=cm, vmin=vlo, vmax=vhi)
         row[2].set_title(f"ground truth: {key} (m)", loc="left")
         fig.colorbar(h2, ax=row[1:3], fraction=0.03, label="m")
@@ -240,11 +241,11 @@ def maps_figure(s: Sample, method_colour: dict | None = None, relative_truth: st
     return png(fig)
 
 
-MESH_CELLS = (48, 27)      # a mesh shows shape: block means on at most this many cells (x, y)
+MESH_CELLS = (32, 18)      # a mesh shows shape: block medians on at most this many cells (x, y)
 
 
 def decimate(z: np.ndarray, valid, cells=MESH_CELLS) -> np.ndarray:
-    """Block means of the valid values of ``z`` on at most ``cells`` (x, y) blocks; NaN where a
+    """Block medians of the valid values of ``z`` on at most ``cells`` (x, y) blocks; NaN where a
     block has no valid pixel."""
     z = np.where(np.asarray(valid, bool) & np.isfinite(z), z, np.nan)
     h, w = z.shape
@@ -253,14 +254,16 @@ def decimate(z: np.ndarray, valid, cells=MESH_CELLS) -> np.ndarray:
     pad = np.full((ny * by, nx * bx), np.nan)
     pad[:h, :w] = z
     blocks = pad.reshape(ny, by, nx, bx)
-    n = np.isfinite(blocks).sum(axis=(1, 3))
-    s = np.nansum(blocks, axis=(1, 3))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(n > 0, s / np.maximum(n, 1), np.nan)
+    b = blocks.transpose(0, 2, 1, 3).reshape(ny, nx, by * bx)
+    out = np.full((ny, nx), np.nan)
+    has = np.isfinite(b).any(axis=2)
+    if has.any():
+        out[has] = np.nanmedian(b[has], axis=1)     # a median: a few noisy pixels are no spike
+    return out
 
 
 def _mesh(ax, z: np.ndarray, valid, title: str, zlabel: str = "value"):
-    """Height = value, block-averaged (:func:`decimate`) and clipped to its 1st-99th percentile
+    """Height = value, block medians (:func:`decimate`) and clipped to its 1st-99th percentile
     (the thesis likewise set outlying pixels to a nominal value); empty blocks at the lowest value."""
     h, w = z.shape
     zz = decimate(np.asarray(z, float), valid)
@@ -454,7 +457,7 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
                     fitted = np.where(np.isfinite(fitted), fitted, np.nan)
                     if log:
                         fitted = np.where(fitted > 0, fitted, np.nan)
-                    a.step(paths, fitted, where="mid", color=c, lw=2.6, alpha=0.85)
+                    a.plot(paths, fitted, "s-", color=c, lw=2.6, ms=5, alpha=0.8)
                 except Exception:
                     pass
             for d in dmax_rows:
@@ -468,7 +471,7 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
                    ha="center", va="center")
         if threshold is not None:
             a.axhline(threshold, color="k", ls=":", lw=1.2)
-        a.axvspan(*THESIS_BAND, color="0.88", zorder=0)
+        a.axvspan(*THESIS_BAND, color=THESIS_COLOUR, zorder=0)
         if log and any(_num(r.get(metric)) > 0 for r in rows):
             a.set_yscale("log")
         a.set_xlabel(f"{path_key} (m)")
@@ -482,11 +485,11 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
     handles = [Line2D([], [], color=wc[w], lw=1.2, marker="o", ms=4, label=f"Jerlov {w}" if w else "cases")
                for w in waters]
     handles += [Patch(facecolor="0.5", alpha=0.3, label="25-75 % of cases"),
-                Line2D([], [], color="0.3", lw=2.6, label=f"{fit} fit (D_max read here)"),
+                Line2D([], [], color="0.3", lw=2.6, marker="s", ms=5, label=f"{fit} fit (D_max read here)"),
                 Line2D([], [], color="0.3", ls="--", label="D_max"),
                 Line2D([], [], color="k", ls=":", label=f"threshold {threshold:g}" if threshold is not None
                        else "threshold"),
-                Patch(facecolor="0.88", label="thesis D_max,l 10.3-13.3 m")]
+                Patch(facecolor=THESIS_COLOUR, label="thesis D_max,l 10.3-13.3 m")]
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 6), frameon=False)
     fig.suptitle(f"{method}: {metric} against path (D_max by {criterion})")
     return png(fig)
@@ -512,7 +515,7 @@ def channel_path_figure(rows: list, *, method: str, path_key: str = "path_m") ->
         a.fill_between(up, q[:, 0], q[:, 2], color=colour, alpha=0.15, lw=0)
         a.plot(up, q[:, 1], "-o", ms=4, label=name, color=colour)
     a.axhline(0, color="0.5", lw=0.8)
-    a.axvspan(*THESIS_BAND, color="0.88", zorder=0)
+    a.axvspan(*THESIS_BAND, color=THESIS_COLOUR, zorder=0)
     a.set_xlabel(f"{path_key} (m)")
     a.set_ylabel("Spearman (median, 25-75 % band)")
     a.set_title(f"{method}: per-map rank correlation with true distance")
@@ -634,14 +637,14 @@ def dmax_bars_figure(dmax_rows: list, *, criterion: str, group_key: str, bar_key
                     a.errorbar(x, v, yerr=[[max(0.0, v - lo)], [max(0.0, hi - v)]], color="k", capsize=3, lw=1)
     from matplotlib.patches import Patch
 
-    a.axhspan(*THESIS_BAND, color="0.85", zorder=0)
+    a.axhspan(*THESIS_BAND, color=THESIS_COLOUR, zorder=0)
     a.set_xticks(range(len(groups)), [f"Jerlov {g}" if group_key == "water" else g for g in groups])
     a.set_ylabel("D_max (m of path)")
     a.set_xlim(-0.5, len(groups) - 0.5)
     a.grid(axis="y", alpha=0.3)
     handles = [Patch(facecolor=bar_colours.get(b, "0.5"), edgecolor="0.2", label=b) for b in bars]
     handles += [Patch(facecolor="white", edgecolor="0.2", hatch="//", label="bound only (not reached / fails everywhere)"),
-                Patch(facecolor="0.85", label="thesis D_max,l 10.3-13.3 m")]
+                Patch(facecolor=THESIS_COLOUR, label="thesis D_max,l 10.3-13.3 m")]
     fig.legend(handles=handles, loc="outside right upper", frameon=False)
     a.set_title(title or (f"D_max by {criterion}" + (f", {method}" if method else "")
                           + ("" if iv else " (no interval computed)")))

@@ -154,7 +154,10 @@ def truth_figure(s: Sample) -> bytes:
             cmap = ListedColormap([PALETTE[i % len(PALETTE)] for i in range(max(ids, default=0) + 1)])
             a.imshow(z, cmap=cmap, vmin=-0.5, vmax=max(ids, default=0) + 0.5, interpolation="nearest")
             a.set_title("true object id")
-            handles = [Patch(facecolor=PALETTE[i % len(PALETTE)], label=f"{i} {OBJECT_NAMES.get(i, '')}")
+            names = {int(k): v.get("name") or v.get("kind") for k, v in (s.meta.get("objects") or {}).items()
+                     if str(k).isdigit() and isinstance(v, dict)} or OBJECT_NAMES
+            names.setdefault(0, "none (water)")
+            handles = [Patch(facecolor=PALETTE[i % len(PALETTE)], label=f"{i} {names.get(i, '')}")
                        for i in ids]
             a.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
         else:
@@ -241,7 +244,7 @@ def maps_figure(s: Sample, method_colour: dict | None = None, relative_truth: st
     return png(fig)
 
 
-MESH_CELLS = (32, 18)      # a mesh shows shape: block medians on at most this many cells (x, y)
+MESH_CELLS = (24, 14)      # a mesh shows shape: block medians on at most this many cells (x, y)
 
 
 def decimate(z: np.ndarray, valid, cells=MESH_CELLS) -> np.ndarray:

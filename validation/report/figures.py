@@ -549,7 +549,7 @@ def interval_columns(dmax_rows: list) -> tuple[str, str] | None:
 def dmax_value(d: dict) -> tuple[float, str]:
     """(number to plot, words) of one dmax.csv row: the D_max where crossed; the longest path
     tested (a lower bound) where not reached; the shortest (an upper bound) where it fails
-    everywhere."""
+    everywhere; the bracketing paths (no number to plot) where crossed but not interpolable."""
     out = str(d.get("outcome", ""))
     v = _num(d.get("d_max_m"))
     if math.isfinite(v):
@@ -560,6 +560,9 @@ def dmax_value(d: dict) -> tuple[float, str]:
     if out == "fails-everywhere":
         p = _num(d.get("path_min_m"))
         return p, f"< {p:g}"
+    a, b = _num(d.get("path_pass_m")), _num(d.get("path_fail_m"))
+    if math.isfinite(a) and math.isfinite(b):       # crossed between two paths, not interpolable
+        return NAN, f"{a:g}-{b:g}"
     return NAN, "n/a"
 
 

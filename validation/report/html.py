@@ -151,7 +151,6 @@ def _summary(rows, dmax_rows, *, methods, setting, criteria, path_key, colour) -
     out = []
     words = []
     iv = rf.interval_columns(dmax_rows)
-    crit0 = next(iter(criteria), None) or (dmax_rows[0]["criterion"] if dmax_rows else None)
     # the key numbers in words
     for m in methods:
         mr = [r for r in rows if r["method"] == m]
@@ -168,32 +167,24 @@ def _summary(rows, dmax_rows, *, methods, setting, criteria, path_key, colour) -
                          f"(better in {n_better} of {len(beats)} cases)")
             elif beats:
                 line += f"; better than the baseline in {n_better} of {len(beats)} cases"
-        ds = [d for d in dmax_rows if d["method"] == m and d.get("criterion") == crit0]
-        crossed = [rf._num(d["d_max_m"]) for d in ds if math.isfinite(rf._num(d.get("d_max_m")))]
-        if ds:
-            line += (f". D_max by {html.escape(str(crit0))}: " + (f"{min(crossed):.1f} to {max(crossed):.1f} m of "
-                     f"path over {len(crossed)} setting(s) where it was crossed" if crossed else "crossed nowhere")
-                     + f"; not reached in {sum(1 for d in ds if d.get('outcome') == 'not-reached')}, fails "
-                     f"everywhere in {sum(1 for d in ds if d.get('outcome') == 'fails-everywhere')} of {len(ds)}")
+        per = []
+        for c in dict.fromkeys(d["criterion"] for d in dmax_rows):
+            ds = [d for d in dmax_rows if d["method"] == m and d.get("criterion") == c]
+            crossed = [rf._num(d["d_max_m"]) for d in ds if math.isfinite(rf._num(d.get("d_max_m")))]
+            nr = sum(1 for d in ds if d.get("outcome") == "not-reached")
+            fe = sum(1 for d in ds if d.get("outcome") == "fails-everywhere")
+            if not ds:
+                continue
+            t = (f"{min(crossed):.1f}-{max(crossed):.1f} m in {len(crossed)}" if crossed else "crossed in none")
+            per.append(f"{html.escape(str(c))}: {t} of {len(ds)} settings"
+                       + (f", not reached in {nr}" if nr else "") + (f", fails everywhere in {fe}" if fe else ""))
+        if per:
+            line += ". D_max by " + "; ".join(per)
         words.append(f"<li>{line}.</li>")
     out.append("<div class='key'><ul>" + "".join(words) + "</ul><p>" + html.escape(THESIS_CLAIM) + "</p></div>")
-    # the one table: D_max per water type and pipeline
-    if dmax_rows and crit0:
-        waters = list(dict.fromkeys(str(d.get("water", "")) for d in dmax_rows))
-        other = [k for k in setting if k != "water"]
-        trows: dict = {}
-        for d in dmax_rows:
-            if d.get("criterion") != crit0:
-                continue
-            key = (d["method"], *(str(d.get(k, "")) for k in other))
-            trows.setdefault(key, {"method": d["method"], **{k: str(d.get(k, "")) for k in other}})[
-                f"Jerlov {d.get('water', '')}" if "water" in setting else "D_max (m)"] = _dmax_text(d, iv)
-        cols = ["method", *other] + ([f"Jerlov {w}" for w in waters] if "water" in setting else ["D_max (m)"])
-        cap = (f"D_max (m of total path, {path_key}) by {crit0} (threshold {criteria.get(crit0, float('nan')):g}); "
-               "> x: not reached within the longest path tested; < x: fails at the shortest. "
-               + (f"Intervals [{iv[0]}, {iv[1]}] from dmax.csv." if iv else
-                  "No interval was computed (dmax.csv has no interval columns): the value alone."))
-        out.append(_table(list(trows.values()), cols, caption=cap, table_id="dmax-summary"))
+    # the one table: D_max per criterion x water type (columns) and method x pipeline (rows)
+    if dmax_rows:
+        out.append(_dmax_summary_table(dmax_rows, setting=setting, criteria=criteria, path_key=path_key))
     # the cases of a small sweep (the five thesis cases in the demo), each method beside the baseline
     cases = list(dict.fromkeys((r.get("depth_m"), r.get("range_m")) for r in rows))
     if rows and len(cases) <= 10:
@@ -214,6 +205,46 @@ def _summary(rows, dmax_rows, *, methods, setting, criteria, path_key, colour) -
                                   "realisations): Spearman with the true distance, AbsRel after alignment, and "
                                   "the AbsRel of the constant (no-information) baseline."))
     return out
+
+
+def _direction(name: str) -> str:
+    from colorshift.validation import dmax as dm
+
+    try:
+        return "&ge;" if dm.criterion(name).direction == "at_least" else "&le;"
+    except InputError:
+        return ""
+
+
+def _dmax_summary_table(dmax_rows, *, setting, criteria, path_key) -> str:
+    """``table#dmax-summary``: one row per method x other setting (the pipeline), one column per
+    criterion x water type, each cell the D_max text (with its interval where dmax.csv has one)."""
+    iv = rf.interval_columns(dmax_rows)
+    crits = list(dict.fromkeys(d["criterion"] for d in dmax_rows))
+    waters = list(dict.fromkeys(str(d.get("water", "")) for d in dmax_rows)) if "water" in setting else [""]
+    other = [k for k in setting if k != "water"]
+    cells: dict = {}
+    for d in dmax_rows:
+        key = (d["method"], *(str(d.get(k, "")) for k in other))
+        cells.setdefault(key, {})[(d["criterion"], str(d.get("water", "")) if "water" in setting else "")] = \
+            _dmax_text(d, iv)
+    keys = sorted(cells, key=lambda k: tuple(str(x) for x in k))
+    head1 = "".join(f"<th rowspan='2'>{html.escape(c)}</th>" for c in ["method", *other])
+    head1 += "".join(f"<th colspan='{len(waters)}'>{html.escape(c)}"
+                     + (f" ({_direction(c)} {criteria[c]:g})" if c in criteria else "") + "</th>" for c in crits)
+    head2 = "".join(f"<th>{html.escape(('Jerlov ' + w) if w else 'D_max')}</th>" for _ in crits for w in waters)
+    body = []
+    for k in keys:
+        tds = "".join(f"<td>{html.escape(str(x))}</td>" for x in k)
+        tds += "".join(f"<td class='num'>{html.escape(cells[k].get((c, w), '-'))}</td>" for c in crits for w in waters)
+        body.append(f"<tr>{tds}</tr>")
+    cap = (f"D_max in m of total path ({path_key}) per criterion (threshold in brackets) and water type; "
+           "> x: not reached within the longest path run (a lower bound); < x: fails already at the "
+           "shortest (an upper bound). "
+           + (f"Intervals [{iv[0]}, {iv[1]}] from dmax.csv." if iv else
+              "No interval was computed (dmax.csv has no interval columns): the value alone."))
+    return (f"<div class='scroll'><table id='dmax-summary'><caption>{html.escape(cap)}</caption>"
+            f"<tr>{head1}</tr><tr>{head2}</tr>{''.join(body)}</table></div>")
 
 
 def _dmax_figures(dmax_rows, rows, *, setting, criteria, colour) -> list:

@@ -161,8 +161,7 @@ def truth_figure(s: Sample) -> bytes:
                        for i in ids]
             a.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
         else:
-            cm = plt.get_cmap("viridis").copy()
-            cm.set_bad(MASKED_COLOUR)
+            cm = plt.get_cmap("viridis").with_extremes(bad=MASKED_COLOUR)
             h = a.imshow(np.ma.masked_invalid(z), cmap=cm)
             a.set_title(f"true {k} (m)")
             fig.colorbar(h, ax=a, fraction=0.05, label="m")
@@ -211,10 +210,8 @@ def maps_figure(s: Sample, method_colour: dict | None = None, relative_truth: st
     methods = list(s.methods)
     fig, ax = plt.subplots(len(methods), 4, figsize=(WIDTH_IN, 2.9 * len(methods)), squeeze=False,
                            layout="constrained")
-    cm = plt.get_cmap("viridis").copy()
-    cm.set_bad(MASKED_COLOUR)
-    cd = plt.get_cmap("RdBu_r").copy()
-    cd.set_bad(MASKED_COLOUR)
+    cm = plt.get_cmap("viridis").with_extremes(bad=MASKED_COLOUR)
+    cd = plt.get_cmap("RdBu_r").with_extremes(bad=MASKED_COLOUR)
     for row, m in zip(ax, methods):
         d = s.methods[m]
         raw = _masked(np.asarray(d["maps"][d["primary"]], float), d["valid"])
@@ -364,8 +361,7 @@ def heatmap_figure(rows: list, *, method: str, metric: str, panel_keys, water_ke
     finite = vals[np.isfinite(vals)]
     lo = vmin if vmin is not None else (float(finite.min()) if finite.size else 0.0)
     hi = vmax if vmax is not None else (float(finite.max()) if finite.size else 1.0)
-    cm = plt.get_cmap(cmap).copy()
-    cm.set_bad("#eeeeee")
+    cm = plt.get_cmap(cmap).with_extremes(bad="#eeeeee")
     norm = plt.Normalize(lo, hi if hi > lo else lo + 1)
     h = None
     for i, pl in enumerate(panels):
@@ -588,8 +584,7 @@ def dmax_matrix_figure(dmax_rows: list, *, criterion: str, row_key: str, col_key
     plt = _plt()
     fig, a = plt.subplots(figsize=(min(WIDTH_IN, 1.3 * len(ck) + 3.2), 0.62 * len(rk) + 1.6),
                           layout="constrained")
-    cm = plt.get_cmap("cividis").copy()
-    cm.set_bad("#eeeeee")
+    cm = plt.get_cmap("cividis").with_extremes(bad="#eeeeee")
     fin = grid[np.isfinite(grid)]
     norm = plt.Normalize(float(fin.min()) if fin.size else 0, float(fin.max()) if fin.size and
                          fin.max() > fin.min() else (float(fin.min()) + 1 if fin.size else 1))

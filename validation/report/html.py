@@ -63,6 +63,7 @@ table{border-collapse:collapse;font-size:0.9em;margin:0.5em 0;max-width:100%}
 caption{caption-side:bottom;text-align:left;color:#555;font-size:0.9em;padding-top:0.3em}
 td,th{border:1px solid #ccc;padding:3px 8px;text-align:left;vertical-align:top}th{background:#f0f0f0}
 td.num{text-align:right;font-variant-numeric:tabular-nums}
+#dmax-summary td,#dmax-summary th{white-space:nowrap;padding:2px 5px}
 .warn{background:#fff0f0;border-left:4px solid #c00;padding:0.4em 0.8em}
 .ok{background:#f0fff0;border-left:4px solid #080;padding:0.4em 0.8em}
 .key{background:#f4f8ff;border-left:4px solid #0072B2;padding:0.4em 0.8em}
@@ -232,13 +233,13 @@ def _dmax_summary_table(dmax_rows, *, setting, criteria, path_key) -> str:
     head1 = "".join(f"<th rowspan='2'>{html.escape(c)}</th>" for c in ["method", *other])
     head1 += "".join(f"<th colspan='{len(waters)}'>{html.escape(c)}"
                      + (f" ({_direction(c)} {criteria[c]:g})" if c in criteria else "") + "</th>" for c in crits)
-    head2 = "".join(f"<th>{html.escape(('Jerlov ' + w) if w else 'D_max')}</th>" for _ in crits for w in waters)
+    head2 = "".join(f"<th>{html.escape(w or 'D_max')}</th>" for _ in crits for w in waters)
     body = []
     for k in keys:
         tds = "".join(f"<td>{html.escape(str(x))}</td>" for x in k)
         tds += "".join(f"<td class='num'>{html.escape(cells[k].get((c, w), '-'))}</td>" for c in crits for w in waters)
         body.append(f"<tr>{tds}</tr>")
-    cap = (f"D_max in m of total path ({path_key}) per criterion (threshold in brackets) and water type; "
+    cap = (f"D_max in m of total path ({path_key}) per criterion (threshold in brackets) and Jerlov water type; "
            "> x: not reached within the longest path run (a lower bound); < x: fails already at the "
            "shortest (an upper bound). "
            + (f"Intervals [{iv[0]}, {iv[1]}] from dmax.csv." if iv else

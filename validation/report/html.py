@@ -241,7 +241,7 @@ def _dmax_summary_table(dmax_rows, *, setting, criteria, path_key) -> str:
         body.append(f"<tr>{tds}</tr>")
     cap = (f"D_max in m of total path ({path_key}) per criterion (threshold in brackets) and Jerlov water type; "
            "> x: not reached within the longest path run (a lower bound); < x: fails already at the "
-           "shortest (an upper bound). "
+           "shortest (an upper bound); a-b: crossed between those paths but not interpolable. "
            + (f"Intervals [{iv[0]}, {iv[1]}] from dmax.csv." if iv else
               "No interval was computed (dmax.csv has no interval columns): the value alone."))
     return (f"<div class='scroll'><table id='dmax-summary'><caption>{html.escape(cap)}</caption>"

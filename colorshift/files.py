@@ -75,6 +75,57 @@ def atomic_write_json(path, obj) -> Path:
                                               allow_nan=False) + "\n")
 
 
+#: The largest text input (scene, sweep or dataset spec, meta.json, case file) read, bytes.
+MAX_INPUT_BYTES = 64 << 20
+
+
+def read_input_text(path, *, what: str, max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of a regular file, or :class:`InputError` naming ``what`` and why.
+
+    Checked with ``stat`` before it is opened: a FIFO would block for ever and ``/dev/zero``
+    would fill the memory; a binary file is refused instead of a ``UnicodeDecodeError``.
+    """
+    import stat as st
+
+    from colorshift.errors import InputError
+
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"cannot read {what} {path}: it does not exist") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if st.S_ISDIR(info.st_mode):
+        raise InputError(f"{what} {path} is a folder; give a file")
+    if not st.S_ISREG(info.st_mode):
+        raise InputError(f"{what} {path} is not a regular file (a pipe or device); give a file")
+    if info.st_size > max_bytes:
+        raise InputError(f"{what} {path} is {info.st_size} bytes, more than the {max_bytes} allowed")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(max_bytes + 1)
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} {path} is not UTF-8 text (byte {exc.start}); is it a binary file?") from None
+
+
+def read_input_json(path, *, what: str):
+    """JSON from :func:`read_input_text`; a syntax error is an :class:`InputError` with the line."""
+    from colorshift.errors import InputError
+
+    text = read_input_text(path, what=what)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what} {path} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    except RecursionError:
+        raise InputError(f"{what} {path} is nested too deeply") from None
+
+
 def read_json(path):
     return json.loads(Path(path).read_text())
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from colorshift import pinhole
 from colorshift.errors import InputError, check_range
+from colorshift.limits import CAMERA_DEPTH_M
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,7 +39,7 @@ class Camera:
     fov_axis: str = "x"
 
     def __post_init__(self):
-        check_range(self.depth_m, 0.0, 11000.0, name="camera depth", unit="m")
+        check_range(self.depth_m, 0.0, CAMERA_DEPTH_M[1], name="camera depth", unit="m")
         check_range(self.fov_deg, 0.1, 179.0, name="field of view", unit="deg")
         check_range(self.pitch_deg, -90.0, 90.0, name="camera pitch", unit="deg")
         check_range(self.azimuth_deg, -360.0, 360.0, name="camera azimuth", unit="deg")

@@ -65,6 +65,7 @@ from pathlib import Path
 import numpy as np
 
 from colorshift.errors import InputError
+from colorshift.limits import CAMERA_DEPTH_M
 
 FORMAT = "colorshift.optics-prior/1"
 IMAGES = ("unfiltered", "filtered")
@@ -192,7 +193,7 @@ class OpticsPrior:
         if np.any(w < 0):
             raise _bad("sky_weights", "must be >= 0")
         put("sky_weights", w)
-        put("camera_depth_m", _optional_number("camera_depth_m", self.camera_depth_m, 0.0, 11000.0))
+        put("camera_depth_m", _optional_number("camera_depth_m", self.camera_depth_m, 0.0, CAMERA_DEPTH_M[1]))
         put("fov_deg", _optional_number("fov_deg", self.fov_deg, 0.1, 179.0))
         if self.fov_axis not in ("x", "y"):
             raise _bad("fov_axis", f"= {self.fov_axis!r} is unknown; choose x or y")
@@ -334,11 +335,10 @@ def save(prior: OpticsPrior, path) -> Path:
 
 def load(path) -> OpticsPrior:
     """Read a prior written by :func:`save` (or by hand); every problem is one clear line."""
+    from colorshift.files import read_input_text
+
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read prior file {p}: {exc.strerror or exc}") from None
+    text = read_input_text(p, what="prior file")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -143,17 +143,16 @@ def _check_derived(meta: PairMetadata, source: str) -> None:
 
 def read_metadata(path) -> PairMetadata:
     """Read and check ``meta.json``; every problem is one :class:`InputError` naming the file."""
+    from colorshift.files import read_input_text
+
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read meta file {p}: {exc.strerror or exc}") from None
+    text = read_input_text(p, what="meta file")
     try:
         data = json.loads(text, parse_constant=_refuse_constant(p))
     except json.JSONDecodeError as exc:
         raise InputError(f"meta file {p} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
-    except InputError:
-        raise
+    except RecursionError:
+        raise InputError(f"meta file {p} is nested too deeply") from None
     return PairMetadata.from_json(data, source=str(p))
 
 

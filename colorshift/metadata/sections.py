@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from colorshift.limits import CAMERA_DEPTH_M
 from colorshift.metadata._fields import spec_field as F
 
 _KW = dict(frozen=True, kw_only=True)
@@ -24,7 +25,7 @@ class Camera:
     azimuth clockwise from +y towards +x; camera axes of K and camera_to_world are OpenCV's (x right,
     y down, z forward)."""
 
-    depth_m: float = F("number", "camera depth below the surface", unit="m", lo=0.0, hi=11000.0, required=True)
+    depth_m: float = F("number", "camera depth below the surface", unit="m", lo=0.0, hi=CAMERA_DEPTH_M[1], required=True)
     sensitivity: str = F("string", "camera name or sensitivity CSV", required=True)
     fov_deg: float = F("number", "field of view across fov_axis", unit="deg", lo=0.0, hi=180.0, lo_open=True,
                        required=True)

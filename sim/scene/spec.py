@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import copy
 import difflib
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from colorshift.errors import InputError
+from colorshift.limits import CAMERA_DEPTH_M, POINT_DEPTH_M, RANGE_M, SIZE_M
 
 
 @dataclass(frozen=True)
@@ -78,9 +80,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "refractive_index": Key("float", 1.34, "Refractive index of the water for refraction and Fresnel.", 1.0, 2.0),
     },
     "camera": {
-        "depth_m": Key("float", REQUIRED, "Camera depth below the surface, m.", required=True),
+        "depth_m": Key("float", REQUIRED, "Camera depth below the surface, m (colorshift.limits).",
+                       None, CAMERA_DEPTH_M[1], required=True),
         "range_m": Key("float", REQUIRED, "Distance from the camera to the target (the wall or board base "
-                       "plane) along the horizontal forward axis, m.", required=True),
+                       "plane) along the horizontal forward axis, m (colorshift.limits).",
+                       None, RANGE_M[1], required=True),
         "pitch_deg": Key("float", 0.0, "Elevation of the optical axis, degrees (positive looks up).", -89.0, 89.0),
         "yaw_deg": Key("float", 0.0, "Rotation of the optical axis about the vertical, degrees "
                        "(positive turns towards +x).", -89.0, 89.0),
@@ -153,13 +157,15 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
     },
     "coral": {
         "center_m": Key("vec2", REQUIRED, "Horizontal position [x, y] of the centre, m (y forward from the camera).", required=True),
-        "depth_m": Key("float", REQUIRED, "Depth of the centre below the surface, m.", required=True),
+        "depth_m": Key("float", REQUIRED, "Depth of the centre below the surface, m.", POINT_DEPTH_M[0],
+                       POINT_DEPTH_M[1], required=True),
         "radius_m": Key("float", 0.3, "Mean radius, m.", 0.01, 100.0),
         "bumpiness": Key("float", 0.25, "Relative amplitude of the lobes.", 0.0, 0.9),
     },
     "rock": {
         "center_m": Key("vec2", REQUIRED, "Horizontal position [x, y] of the centre, m.", required=True),
-        "depth_m": Key("float", REQUIRED, "Depth of the centre below the surface, m.", required=True),
+        "depth_m": Key("float", REQUIRED, "Depth of the centre below the surface, m.", POINT_DEPTH_M[0],
+                       POINT_DEPTH_M[1], required=True),
         "radius_m": Key("float", 0.4, "Mean radius, m.", 0.01, 100.0),
         "bumpiness": Key("float", 0.15, "Relative amplitude of the relief.", 0.0, 0.9),
     },
@@ -168,7 +174,8 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "radius_m": Key("float", 0.3, "Radius, m.", 0.001, 100.0),
     },
     "sand": {
-        "depth_m": Key("float", REQUIRED, "Depth of the mean sea bed, m.", required=True),
+        "depth_m": Key("float", REQUIRED, "Depth of the mean sea bed, m.", POINT_DEPTH_M[0], POINT_DEPTH_M[1],
+                       required=True),
         "size_m": Key("vec2", [30.0, 30.0], "Extent [x, y], m, starting 0.5 m behind the camera."),
         "ripple_height_m": Key("float", 0.03, "Ripple amplitude, m.", 0.0, 10.0),
         "ripple_wavelength_m": Key("float", 0.15, "Ripple wavelength, m.", 0.01, 100.0),
@@ -240,6 +247,8 @@ def _check_value(where: str, key: Key, value):
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
             raise InputError(f"{where} must be a list of {n} numbers, not {value!r}")
         value = [float(v) for v in value]
+        if not all(math.isfinite(v) for v in value):
+            raise InputError(f"{where} must be finite numbers, not {raw!r}")
     elif k == "ev":
         if isinstance(value, str):
             if value not in ("auto", "locked"):
@@ -248,20 +257,35 @@ def _check_value(where: str, key: Key, value):
             raise InputError(f"{where} must be 'auto', 'locked' or an EV number, not {value!r}")
         else:
             value = float(value)
+            if not -30.0 <= value <= 30.0:
+                raise InputError(f"{where} = {raw!r} EV is outside the allowed range -30 to 30")
     elif k == "wb":
         if isinstance(value, str):
             if value not in ("none", "grey-world"):
                 raise InputError(f"{where} must be 'none', 'grey-world' or [r, g, b] gains, not {value!r}")
         elif not (isinstance(value, list) and len(value) == 3
-                  and all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 for v in value)):
+                  and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e6 for v in value)):
             raise InputError(f"{where} must be 'none', 'grey-world' or three positive gains, not {value!r}")
     if key.choices is not None and value not in key.choices:
         raise InputError(f"{where} = {value!r} is not allowed{_suggest(value, key.choices)}; choose one of: "
                          + ", ".join(str(c) for c in key.choices))
     if isinstance(value, (int, float)) and not isinstance(value, bool) and k in ("float", "int"):
-        if (key.lo is not None and value < key.lo) or (key.hi is not None and value > key.hi) or value != value:
-            raise InputError(f"{where} = {raw!r} is outside the allowed range {key.lo:g} to {key.hi:g}")
+        if (key.lo is not None and value < key.lo) or (key.hi is not None and value > key.hi) or value != value \
+                or (k == "float" and math.isinf(value)):
+            raise InputError(f"{where} = {_show(raw)} is outside the allowed range {_bounds(key)}")
     return value
+
+
+def _show(value) -> str:
+    """A value for a message: repr, shortened (a 300-digit integer is not read by anyone)."""
+    text = repr(value)
+    return text if len(text) <= 40 else text[:20] + "..." + f" ({len(text)} characters)"
+
+
+def _bounds(key: Key) -> str:
+    lo = "-inf" if key.lo is None else f"{key.lo:g}"
+    hi = "inf" if key.hi is None else f"{key.hi:g}"
+    return f"{lo} to {hi} (finite)"
 
 
 def _fill(where: str, table: dict, schema: dict[str, Key]) -> dict:
@@ -307,11 +331,17 @@ def apply_override(raw: dict, parts: list[str], value) -> None:
             except (ValueError, IndexError):
                 raise InputError(f"--set {'.'.join(parts)}: no object {part!r} "
                                  f"(the scene has {len(node)} objects)") from None
-        else:
+        elif isinstance(node, dict):
             node = node.setdefault(part, [] if part == "objects" else {})
+        else:
+            raise InputError(f"--set {'.'.join(parts)}: {'.'.join(parts[:i])} is a value, not a table; "
+                             "it has no keys to set")
     last = parts[-1]
     if isinstance(node, list):
         raise InputError(f"--set {'.'.join(parts)}: name a key of object {last}")
+    if not isinstance(node, dict):
+        raise InputError(f"--set {'.'.join(parts)}: {'.'.join(parts[:-1])} is a value, not a table; "
+                         "it has no keys to set")
     node[last] = value
 
 
@@ -335,10 +365,15 @@ def check_scene_dict(raw: dict) -> dict:
         if not isinstance(obj, dict) or "kind" not in obj:
             raise InputError(f"objects.{i} needs a kind: one of {', '.join(OBJECT_KINDS)}")
         kind = obj["kind"]
-        if kind not in OBJECT_SCHEMAS:
+        if not isinstance(kind, str) or kind not in OBJECT_SCHEMAS:
             raise InputError(f"objects.{i}.kind = {kind!r} is not a kind{_suggest(kind, OBJECT_KINDS)}; "
                              f"choose one of: {', '.join(OBJECT_KINDS)}")
         spec["objects"].append(_fill(f"objects.{i}", obj, {**_OBJECT_COMMON, **OBJECT_SCHEMAS[kind]}))
+    for i, obj in enumerate(spec["objects"]):
+        size = obj.get("size_m")
+        if size is not None and not all(SIZE_M[0] < v <= SIZE_M[1] for v in size):
+            raise InputError(f"objects.{i}.size_m = {size!r}: both extents must be > {SIZE_M[0]:g} and "
+                             f"<= {SIZE_M[1]:g} m")
     cam = spec["camera"]
     if cam["depth_m"] <= 0:
         raise InputError(f"camera.depth_m = {cam['depth_m']:g}: the camera must be below the surface (depth > 0 m)")
@@ -355,14 +390,13 @@ def check_scene_dict(raw: dict) -> dict:
 
 def load_scene(path: str | Path, overrides: list[str] = ()) -> dict:
     """Read a scene file, apply ``overrides`` (``KEY.PATH=VALUE``), and check it."""
+    from colorshift.files import read_input_text
+
     path = Path(path)
+    text = read_input_text(path, what="scene file")
     try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"scene file {path} does not exist") from None
-    except OSError as exc:
-        raise InputError(f"cannot read scene file {path}: {exc.strerror or exc}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise InputError(f"scene file {path} is not valid TOML: {exc}") from None
     for text in overrides:
         apply_override(raw, *parse_override(text))

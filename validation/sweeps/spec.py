@@ -112,11 +112,10 @@ def load_spec(path, overrides=()) -> SweepSpec:
     TOML before the checks, as ``colorshift render --set`` does for a scene (e.g. ``case.width=96``)."""
     from colorshift.sim.scene.spec import apply_override, parse_override
 
+    from colorshift.files import read_input_text
+
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read sweep spec {path}: {exc.strerror or exc}") from None
+    text = read_input_text(path, what="sweep spec")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -28,7 +28,8 @@ from pathlib import Path
 def atomic_write_bytes(path, data: bytes) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    # The pid in the name lets clean_stale() remove the file if this process is killed mid-write.
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.cs{os.getpid()}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -161,36 +162,189 @@ def read_csv(path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def check_output_folder(out, *, overwrite: bool, flag: str = "--overwrite") -> Path:
-    """Refuse an existing, non-empty ``out`` unless ``overwrite``; refuse a file. Call it before any work."""
+def _is_within(child: Path, parent: Path) -> bool:
+    try:
+        child.relative_to(parent)
+        return True
+    except ValueError:
+        return False
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_output_folder(out, *, overwrite: bool, flag: str = "--overwrite", inputs=(),
+                        need_bytes: int = 0) -> Path:
+    """Check ``out`` before any work is done; returns it as a ``Path``.
+
+    Refused with one :class:`InputError` line: a file; an existing, non-empty folder unless
+    ``overwrite``; the file-system root, the folder the command runs in or one above it (replacing
+    it would remove the user's work); a folder that is or contains one of ``inputs`` (the command's
+    own input files, which replacing it would destroy); a place where no folder can be created
+    (``/proc``, a read-only or full file system: probed by creating and removing a temporary
+    folder); less free space than ``need_bytes``.
+    """
     from colorshift.errors import InputError
 
     out = Path(out)
+    real = Path(os.path.realpath(out))
+    if real == Path(real.anchor):
+        raise InputError(f"output folder {out} is the file-system root; choose a new folder")
+    cwd = Path(os.path.realpath(os.getcwd()))
+    if _is_within(cwd, real):
+        raise InputError(f"output folder {out} is the current folder or one above it; choose a new folder "
+                         "(e.g. --out results)")
+    for given in inputs:
+        if given is None:
+            continue
+        inp = Path(os.path.realpath(given))
+        if inp == real or _is_within(inp, real):
+            raise InputError(f"output folder {out} contains the input {given}; writing there would destroy "
+                             "it: choose another folder")
     if out.exists() and not out.is_dir():
         raise InputError(f"output folder {out} is a file; choose a folder")
     if out.is_dir() and any(out.iterdir()) and not overwrite:
         raise InputError(f"output folder {out} exists and is not empty; choose another or pass {flag}")
+    probe_dir = _nearest_existing(real.parent if not real.exists() else real.parent)
+    if not probe_dir.is_dir():
+        raise InputError(f"cannot create output folder {out}: {probe_dir} is not a folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".colorshift-probe.", dir=probe_dir))
+    except OSError as exc:
+        raise InputError(f"cannot create output folder {out} in {probe_dir}: {exc.strerror or exc}") from None
+    if need_bytes:
+        free = shutil.disk_usage(probe_dir).free
+        if free < need_bytes:
+            raise InputError(f"output folder {out}: {free / 2**20:.0f} MiB free in {probe_dir}, the output "
+                             f"needs about {need_bytes / 2**20:.0f} MiB")
     return out
 
 
+#: The file inside every temporary folder of this project: who owns it (pid, process start).
+OWNER_FILE = ".colorshift-owner.json"
+
+
+def _process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` in clock ticks since boot (Linux), to tell a reused pid."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _alive(pid: int, start: str | None = None) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True           # someone else's live process
+    except OSError:
+        return True
+    if start is not None:
+        now = _process_start(pid)
+        if now is not None and now != start:
+            return False       # the pid was reused by another process
+    return True
+
+
+def make_temp_folder(parent, name: str, suffix: str = ".tmp") -> Path:
+    """A new temporary folder ``.NAME.csPID.XXXX<suffix>`` in ``parent`` that records its owner,
+    so that :func:`clean_stale` can remove it once the owning process is gone."""
+    parent = Path(parent)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.cs{os.getpid()}.", suffix=suffix, dir=parent))
+    owner = {"pid": os.getpid(), "start": _process_start(os.getpid()), "host": os.uname().nodename}
+    (tmp / OWNER_FILE).write_text(json.dumps(owner))
+    return tmp
+
+
+_STALE = None
+
+
+def clean_stale(folder) -> list[Path]:
+    """Remove this project's temporary leftovers in ``folder`` whose process is gone; returns them.
+
+    Only names this module makes are looked at (``.NAME.csPID.XXXX.tmp`` / ``.old``), and only
+    when their owner is dead: a folder must hold :data:`OWNER_FILE` naming this host and a pid
+    that no longer runs (or now runs another program); a file's pid is in its name. A live run's
+    files are never touched; anything else (a user's dot-files) is never touched.
+    """
+    import re
+    import socket
+
+    global _STALE
+    if _STALE is None:
+        _STALE = re.compile(r"^\..+\.cs(\d+)\.[A-Za-z0-9_]+\.(tmp|old)$")
+    folder = Path(folder)
+    removed = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    host = os.uname().nodename or socket.gethostname()
+    for e in entries:
+        m = _STALE.match(e.name)
+        if not m:
+            continue
+        pid = int(m.group(1))
+        try:
+            if e.is_dir(follow_symlinks=False):
+                try:
+                    owner = json.loads((Path(e.path) / OWNER_FILE).read_text())
+                except (OSError, ValueError):
+                    continue   # not provably ours
+                if not isinstance(owner, dict) or owner.get("host") != host or owner.get("pid") != pid:
+                    continue
+                if _alive(pid, owner.get("start")):
+                    continue
+                shutil.rmtree(e.path, ignore_errors=True)
+            elif e.is_file(follow_symlinks=False):
+                if _alive(pid):
+                    continue
+                os.unlink(e.path)
+            else:
+                continue
+        except OSError:
+            continue
+        removed.append(Path(e.path))
+    return removed
+
+
+def replace_folder(tmp: Path, out: Path) -> None:
+    """Move the complete folder ``tmp`` to ``out``, swapping an existing ``out`` out in two renames."""
+    if out.exists():
+        old = make_temp_folder(out.parent, out.name, suffix=".old")
+        os.replace(out, old / out.name)
+        os.replace(tmp, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, out)
+    try:
+        os.unlink(out / OWNER_FILE)
+    except FileNotFoundError:
+        pass
+
+
 @contextmanager
-def atomic_folder(out, *, overwrite: bool = False, flag: str = "--overwrite") -> Iterator[Path]:
+def atomic_folder(out, *, overwrite: bool = False, flag: str = "--overwrite", inputs=()) -> Iterator[Path]:
     """``with atomic_folder(out) as tmp:`` write everything into ``tmp``; on a clean exit ``tmp``
     becomes ``out`` (replacing it when ``overwrite``), on any exception it is removed and ``out`` is
-    left as it was."""
-    out = check_output_folder(out, overwrite=overwrite, flag=flag)
+    left as it was. Leftovers of killed runs in ``out``'s parent are cleaned first."""
+    out = check_output_folder(out, overwrite=overwrite, flag=flag, inputs=inputs)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    clean_stale(out.parent)
+    tmp = make_temp_folder(out.parent, out.name)
     os.chmod(tmp, 0o777 & ~_umask())         # mkdtemp makes it 0700: the folder a user gets follows the umask
     try:
         yield tmp
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
+        replace_folder(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -135,6 +135,27 @@ def process(result: RenderResult):
     return processed, {k: v.meta() for k, v in processed.items()}, isp_seed
 
 
+def input_files(spec: dict) -> list[Path]:
+    """The files a checked scene reads (the scene file, meshes, CSV curves and materials): an
+    output folder must not contain them."""
+    base = Path(spec.get("scene", {}).get("base_dir") or ".")
+    names = [spec["camera"].get("sensitivity"), *spec["camera"].get("filters", [])]
+    for obj in spec.get("objects", []):
+        names += [obj.get("file"), obj.get("material") if isinstance(obj.get("material"), str) else None]
+    scene_file = spec.get("scene", {}).get("file")
+    found = [Path(scene_file)] if scene_file else []
+    for n in names:
+        if not n:
+            continue
+        p = Path(n) if Path(n).is_absolute() else base / n
+        try:
+            if p.is_file():
+                found.append(p)
+        except OSError:
+            continue
+    return found
+
+
 def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timings_file: str | None = None,
                  before_commit: Callable[[Path], None] | None = None) -> Path:
     """Write every file of a render to ``out_dir`` atomically; returns the folder.
@@ -145,16 +166,18 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timi
     ``before_commit(tmp_dir)``: called once every file is in the temporary folder, just before it
     is renamed to ``out_dir``; what it writes there appears together with the rest.
     """
+    from colorshift.files import check_output_folder, clean_stale, make_temp_folder, replace_folder
+
     out = Path(out_dir)
     if timings_file is not None and (Path(timings_file).name != timings_file or timings_file == "meta.json"
                                      or not timings_file.endswith(".json")):
         raise InputError(f"timings_file must be a plain .json file name other than meta.json, not {timings_file!r}")
-    if out.exists() and any(out.iterdir()) and not overwrite:
-        raise InputError(f"output folder {out} exists and is not empty; choose another or pass --overwrite")
+    check_output_folder(out, overwrite=overwrite, inputs=input_files(result.resolved.spec))
     out.parent.mkdir(parents=True, exist_ok=True)
+    clean_stale(out.parent)
     processed, isp_meta, isp_seed = process(result)
     meta = render_metadata(result, isp_meta, isp_seed, timings=timings_file is None)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    tmp = make_temp_folder(out.parent, out.name)
     try:
         for info in meta.images.values():
             name = info.filter
@@ -171,15 +194,7 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timi
         write_metadata(tmp / "meta.json", meta)
         if before_commit is not None:
             before_commit(tmp)
-        if out.exists():
-            old = out.with_name(f".{out.name}.old")
-            if old.exists():
-                shutil.rmtree(old)
-            os.replace(out, old)
-            os.replace(tmp, out)
-            shutil.rmtree(old)
-        else:
-            os.replace(tmp, out)
+        replace_folder(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

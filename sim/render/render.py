@@ -59,10 +59,17 @@ def finish_ground_truth(gt: dict, object_id_sq: np.ndarray) -> dict:
 class Renderer:
     """A Mitsuba scene built once for one integrator, rendered as often as asked."""
 
-    def __init__(self, resolved: ResolvedScene, *, integrator: str | None = None):
+    def __init__(self, resolved: ResolvedScene, *, integrator: str | None = None,
+                 max_memory_gib: float | None = None, max_samples: float | None = None):
         from colorshift.sim.render import mitsuba_scene
+        from colorshift.sim.render.budget import check_budget
         from colorshift.sim.render.variants import use_variant
 
+        # Refused before Mitsuba allocates anything (an 8192 x 8192 film at 2^20 spp would run
+        # for ever or be killed for memory).
+        check_budget({**resolved.spec, "render": {**resolved.spec["render"],
+                                                  "integrator": integrator or resolved.spec["render"]["integrator"]}},
+                     max_memory_gib=max_memory_gib, max_samples=max_samples)
         t0 = time.perf_counter()
         self.resolved = resolved
         self.integrator = integrator or resolved.spec["render"]["integrator"]
@@ -110,6 +117,10 @@ class Renderer:
 
 
 def render(resolved: ResolvedScene, *, progress: bool = True, spp: int | None = None,
-           seed: int | None = None, integrator: str | None = None) -> RenderResult:
-    """Render ``resolved`` with its [render] settings (``spp``, ``seed``, ``integrator`` override them)."""
-    return Renderer(resolved, integrator=integrator).render(spp=spp, seed=seed, progress=progress)
+           seed: int | None = None, integrator: str | None = None, max_memory_gib: float | None = None,
+           max_samples: float | None = None) -> RenderResult:
+    """Render ``resolved`` with its [render] settings (``spp``, ``seed``, ``integrator`` override them).
+
+    ``max_memory_gib`` / ``max_samples``: the budget (:mod:`colorshift.sim.render.budget`)."""
+    return Renderer(resolved, integrator=integrator, max_memory_gib=max_memory_gib,
+                    max_samples=max_samples).render(spp=spp, seed=seed, progress=progress)

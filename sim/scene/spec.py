@@ -283,9 +283,13 @@ def _show(value) -> str:
 
 
 def _bounds(key: Key) -> str:
-    lo = "-inf" if key.lo is None else f"{key.lo:g}"
-    hi = "inf" if key.hi is None else f"{key.hi:g}"
-    return f"{lo} to {hi} (finite)"
+    if key.lo is None and key.hi is None:
+        return "of finite numbers"
+    if key.lo is None:
+        return f"of finite numbers up to {key.hi:g}"
+    if key.hi is None:
+        return f"of finite numbers from {key.lo:g}"
+    return f"{key.lo:g} to {key.hi:g}"
 
 
 def _fill(where: str, table: dict, schema: dict[str, Key]) -> dict:

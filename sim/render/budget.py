@@ -1,0 +1,91 @@
+"""What a render will cost, estimated before it starts, and the budget it must fit.
+
+A render holds, per pixel, one float32 film channel per AOV (luminance, 3 camera channels per
+image, 11 ground-truth maps and one mixed-pixel channel) inside Mitsuba, and float64 sums of them
+in :mod:`colorshift.sim.render.render` plus the float32 results and the processed images: about
+``pixels x channels x 36`` bytes. Dr.Jit's wavefront of one pass holds each sample's state
+(about ``WAVEFRONT_BYTES_PER_SAMPLE``; a measured order of magnitude for the LLVM backend, not a
+bound). The number of samples (pixels x spp) sets the time: about 1e7 per second per CPU core
+for ``beer-lambert``.
+
+The defaults (8 GiB, 2^32 samples) are raised with ``colorshift render --max-memory-gib`` /
+``--max-samples`` or the environment variables ``COLORSHIFT_MAX_MEMORY_GIB`` /
+``COLORSHIFT_MAX_SAMPLES`` (what sweeps and datasets read).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from colorshift.errors import InputError
+
+#: Bytes per pixel and film channel: float32 film, float64 sum and pass, float32 result, slack.
+BYTES_PER_PIXEL_CHANNEL = 36
+#: Bytes of Dr.Jit state per sample in flight (one pass).
+WAVEFRONT_BYTES_PER_SAMPLE = 160
+#: Ground-truth channels (colorshift.sim.render.integrators.common.GROUND_TRUTH) + object_id_sq.
+_GT_CHANNELS = 11 + 1
+DEFAULT_MAX_MEMORY_GIB = 8.0
+DEFAULT_MAX_SAMPLES = 2 ** 32
+
+
+@dataclass(frozen=True)
+class Cost:
+    pixels: int
+    channels: int
+    samples: int           # pixels x spp (1 per pixel for the analytic integrator)
+    memory_bytes: int
+
+    def describe(self) -> str:
+        return f"{self.samples:.3g} samples, about {self.memory_bytes / 2**30:.3g} GiB of memory"
+
+
+def render_cost(spec: dict) -> Cost:
+    """The :class:`Cost` of rendering the checked scene ``spec`` (a dict from ``load_scene``)."""
+    from colorshift.sim.render.render import SAMPLES_PER_PASS
+
+    cam, settings = spec["camera"], spec["render"]
+    pixels = int(cam["width"]) * int(cam["height"])
+    images = 1 + len(cam["filters"])
+    channels = 1 + 3 * images + _GT_CHANNELS
+    spp = 1 if settings["integrator"] == "analytic" else int(settings["spp"])
+    samples = pixels * spp
+    per_pass = samples if settings["passes"] <= 0 else math.ceil(samples / max(1, int(settings["passes"])))
+    per_pass = min(samples, max(per_pass if settings["passes"] > 0 else SAMPLES_PER_PASS, pixels))
+    memory = pixels * channels * BYTES_PER_PIXEL_CHANNEL + per_pass * WAVEFRONT_BYTES_PER_SAMPLE
+    return Cost(pixels=pixels, channels=channels, samples=samples, memory_bytes=int(memory))
+
+
+def _env_number(name: str, default: float) -> float:
+    text = os.environ.get(name, "")
+    if not text:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{name}={text!r} must be a number") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise InputError(f"{name}={text!r} must be a positive number")
+    return value
+
+
+def check_budget(spec: dict, *, max_memory_gib: float | None = None, max_samples: float | None = None) -> Cost:
+    """The render's :class:`Cost`, or :class:`InputError` with the numbers when it exceeds the
+    budget (``None``: the environment variable, else the default)."""
+    mem = _env_number("COLORSHIFT_MAX_MEMORY_GIB", DEFAULT_MAX_MEMORY_GIB) if max_memory_gib is None \
+        else float(max_memory_gib)
+    smp = _env_number("COLORSHIFT_MAX_SAMPLES", DEFAULT_MAX_SAMPLES) if max_samples is None else float(max_samples)
+    cost = render_cost(spec)
+    cam = spec["camera"]
+    size = f"{cam['width']}x{cam['height']}"
+    if cost.memory_bytes > mem * 2 ** 30:
+        raise InputError(f"a {size} render needs about {cost.memory_bytes / 2**30:.3g} GiB of memory, more than "
+                         f"the budget of {mem:g} GiB; make the image smaller or raise --max-memory-gib "
+                         "(COLORSHIFT_MAX_MEMORY_GIB)")
+    if cost.samples > smp:
+        raise InputError(f"a {size} render at {spec['render']['spp']} spp is {cost.samples:.3g} samples, more than "
+                         f"the budget of {smp:.3g}; lower render.spp or the size, or raise --max-samples "
+                         "(COLORSHIFT_MAX_SAMPLES)")
+    return cost

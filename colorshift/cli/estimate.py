@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
@@ -111,10 +109,11 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, prior_path, out_
     anchor = _parse_anchor(anchor_text)
     if anchor is not None and method != "absolute":
         raise InputError("--anchor is only for --method absolute")
+    from colorshift.files import check_output_folder
+
     out_dir = Path(out_dir)
-    if out_dir.exists() and not force and (not out_dir.is_dir() or any(out_dir.iterdir())):
-        raise InputError(f"--out {out_dir} exists and is not empty; choose a new folder or pass "
-                         "--force to replace it")
+    inputs = [unfiltered_path, filtered_path, meta_path, prior_path]
+    check_output_folder(out_dir, overwrite=force, flag="--force", inputs=inputs)
     t0 = time.perf_counter()
     _say(f"reading {unfiltered_path} and {filtered_path}", quiet)
     u, u_info = eio.read_image(unfiltered_path)
@@ -133,6 +132,11 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, prior_path, out_
     from colorshift.validation import priors
 
     meta = priors.load_meta(meta_path) if meta_path is not None else None
+    if meta is not None:
+        from colorshift.cli.pair_check import check_pair_matches_meta
+
+        check_pair_matches_meta(meta, meta_path, unfiltered_path=unfiltered_path, filtered_path=filtered_path,
+                                u=u, f=f, u_info=u_info, crop=crop)
     prior = None
     if prior_path is not None:
         prior = eprior.load(prior_path)
@@ -154,10 +158,9 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, prior_path, out_
     _say(f"estimating ({method}) on {u.shape[1]}x{u.shape[0]} pixels", quiet)
     result = colorshift.estimator.estimate(method, u, f, prior=prior, **options)
 
-    parent = out_dir.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=parent))
-    try:
+    from colorshift.files import atomic_folder
+
+    with atomic_folder(out_dir, overwrite=force, flag="--force", inputs=inputs) as tmp:
         maps = dict(result.maps)
         maps["valid"] = result.valid.astype(np.float32)
         _say("writing maps.exr", quiet)
@@ -190,16 +193,6 @@ def estimate(unfiltered_path, filtered_path, method, meta_path, prior_path, out_
                         "files": written + ["result.json"],
                         "seconds": round(time.perf_counter() - t0, 3)})
         (tmp / "result.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
-        if out_dir.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old.", dir=parent))
-            out_dir.rename(old / out_dir.name)
-            tmp.rename(out_dir)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            tmp.rename(out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     stats = summary["primary_stats"]
     click.echo(f"{method}: {result.primary} ({result.quantity}, sense {result.sense:+d}), "
                f"{summary['valid_pixels']} of {u.shape[0] * u.shape[1]} pixels valid"

@@ -211,8 +211,9 @@ OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 
 
 def _suggest(name, valid) -> str:
-    close = difflib.get_close_matches(str(name), list(valid), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
+    from colorshift.errors import suggest
+
+    return suggest(name, valid)
 
 
 def _check_value(where: str, key: Key, value):

@@ -20,7 +20,7 @@ import math
 import os
 import tempfile
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -354,3 +354,51 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+#: The marker of a resumable command's folder: which command and which spec wrote it.
+RUN_MARKER = ".colorshift-run.json"
+
+
+def claim_run_folder(out, *, command: str, key: str, overwrite: bool = False, inputs=(),
+                     legacy: Callable[[Path], bool] | None = None) -> str:
+    """Make ``out`` the folder of a resumable run of ``command`` for the spec ``key`` (its hash).
+
+    Returns ``"new"`` (empty or created), ``"resume"`` (the folder's :data:`RUN_MARKER` names the
+    same command and key, or ``legacy(out)`` says it is such a run from before markers) or
+    ``"replaced"`` (``overwrite``: the old folder moved aside and removed). A non-empty folder that
+    is not this run is refused, so that ``validate`` never writes into an unrelated folder (it
+    once overwrote a user's results.csv and report.html, and ``--out /`` filled the root).
+    """
+    from colorshift.errors import InputError
+
+    out = check_output_folder(out, overwrite=True, inputs=inputs)
+    state = "new"
+    if out.is_dir() and any(out.iterdir()):
+        marker = None
+        try:
+            marker = json.loads((out / RUN_MARKER).read_text())
+        except (OSError, ValueError):
+            pass
+        ours = isinstance(marker, dict) and marker.get("command") == command
+        if ours and marker.get("key") == key:
+            state = "resume"
+        elif marker is None and legacy is not None and legacy(out):
+            state = "resume"
+        elif overwrite:
+            old = make_temp_folder(out.parent, out.name, suffix=".old")
+            os.replace(out, old / out.name)
+            shutil.rmtree(old, ignore_errors=True)
+            state = "replaced"
+        elif ours:
+            raise InputError(f"output folder {out} holds a `colorshift {command}` run of another spec "
+                             f"({marker.get('key')}, this one is {key}); choose another folder or pass "
+                             "--overwrite to replace it")
+        else:
+            raise InputError(f"output folder {out} is not empty and is not an earlier `colorshift {command}` "
+                             "run; choose a new or empty folder, or pass --overwrite to replace it")
+    out.mkdir(parents=True, exist_ok=True)
+    if state != "resume" or not (out / RUN_MARKER).exists():
+        atomic_write_json(out / RUN_MARKER, {"command": command, "key": key})
+    clean_stale(out)
+    return state

@@ -3,8 +3,9 @@
 Dr.Jit 1.5's LLVM backend needs libLLVM >= 16 on x86-64; with Debian 12's default LLVM 14 or 15
 it aborts the whole process with ``LLVM ERROR: Cannot select ... fmaximum`` (docs/design.md section 4),
 which no ``try`` can catch. So before Dr.Jit is imported we look for a suitable library and point
-``DRJIT_LIBLLVM_PATH`` at it. When none exists, :func:`status` says so and the renderer falls back
-to the scalar variant instead of ever starting the LLVM backend.
+``DRJIT_LIBLLVM_PATH`` at it. When none exists (or the variable names no file), :func:`status`
+says so and rendering is refused with one line that says what to install, instead of ever
+starting the LLVM backend (the scalar variant cannot run the project's integrators).
 
 This module only inspects files and sets one environment variable; it never imports Dr.Jit.
 """
@@ -40,16 +41,21 @@ class LLVMStatus:
 
     @property
     def usable(self) -> bool:
-        return self.path is not None and (self.major is None or self.major >= MIN_LLVM_MAJOR)
+        return (self.path is not None and self.source != "not-a-file"
+                and (self.major is None or self.major >= MIN_LLVM_MAJOR))
 
     def describe(self) -> str:
         if self.path is None:
-            return (f"no libLLVM >= {MIN_LLVM_MAJOR} found (Debian 12: apt-get install libllvm19); "
-                    "rendering falls back to the slow scalar_spectral variant")
+            return (f"no libLLVM >= {MIN_LLVM_MAJOR} found for Dr.Jit's CPU backend; install one "
+                    f"(Debian 12: apt-get install libllvm19) or set {ENV} to it")
+        if self.source == "not-a-file":
+            return (f"{ENV}={self.path} is not a file; install libLLVM >= {MIN_LLVM_MAJOR} (Debian 12: "
+                    f"apt-get install libllvm19) and point {ENV} at it, or unset it")
         version = f"LLVM {self.major}" if self.major else "LLVM of unknown version"
         if not self.usable:
             return (f"{ENV}={self.path} is {version}, older than {MIN_LLVM_MAJOR}: Dr.Jit's LLVM "
-                    "backend would abort; rendering falls back to scalar_spectral")
+                    f"backend would abort; install libLLVM >= {MIN_LLVM_MAJOR} (Debian 12: apt-get install "
+                    f"libllvm19) and point {ENV} at it")
         return f"{version} at {self.path} ({self.source})"
 
 
@@ -89,7 +95,8 @@ def configure() -> LLVMStatus:
         return _STATUS
     preset = os.environ.get(ENV)
     if preset:
-        _STATUS = LLVMStatus(preset, llvm_major_version(preset), "environment")
+        source = "environment" if os.path.isfile(preset) else "not-a-file"
+        _STATUS = LLVMStatus(preset, llvm_major_version(preset), source)
     else:
         found = find_llvm()
         if found is None:

@@ -32,14 +32,18 @@ def render(scene, out_dir, overrides, overwrite, max_memory_gib, max_samples, qu
     """
     from colorshift.files import check_output_folder
     from colorshift.sim.render.budget import check_budget
-    from colorshift.sim.render.output import input_files, write_render
-    from colorshift.sim.render.render import render as run
-    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.render.variants import choose_variant
     from colorshift.sim.scene.spec import load_scene
 
     spec = load_scene(scene, list(overrides))
-    check_output_folder(out_dir, overwrite=overwrite, inputs=input_files(spec))
     check_budget(spec, max_memory_gib=max_memory_gib, max_samples=max_samples)
+    choose_variant(spec["render"]["variant"])     # refuses a missing libLLVM before Dr.Jit loads
+
+    from colorshift.sim.render.output import input_files, write_render
+    from colorshift.sim.render.render import render as run
+    from colorshift.sim.scene.resolve import resolve
+
+    check_output_folder(out_dir, overwrite=overwrite, inputs=input_files(spec))
     resolved = resolve(spec)
     result = run(resolved, progress=not quiet, max_memory_gib=max_memory_gib, max_samples=max_samples)
     path = write_render(result, out_dir, overwrite=overwrite)

@@ -17,14 +17,17 @@ import click
 @click.option("--check-reference", is_flag=True,
               help="Compare this run with the sweep's reference; exit 1 and list every difference.")
 @click.option("--no-report", is_flag=True, help="Skip report.html.")
+@click.option("--overwrite", is_flag=True,
+              help="Replace --out when it holds anything but an earlier run of this same spec.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_report, quiet):
+def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_report, overwrite, quiet):
     """Run the sweep SWEEP (a TOML file, see scenes/sweeps/README.md) into --out.
 
     Each case is imaged (fast = true: the analytic model; else rendered with Mitsuba), every
     estimator method runs on it, and the metrics against ground truth go to results.csv (one
     row per case x method); dmax.csv holds D_max per setting and criterion, report.html the
-    figures. An interrupted run resumes where it stopped. For the thesis sweep
+    figures. An interrupted run resumes where it stopped. --out must be new, empty or an earlier
+    run of the same spec (its .colorshift-run.json marker); --overwrite replaces anything else. For the thesis sweep
     (scenes/sweeps/thesis.toml) the five-case table is printed.
     """
     from colorshift.errors import InputError
@@ -37,7 +40,7 @@ def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_re
     if (update_reference or check_reference) and spec.reference_path is None:
         raise InputError(f"sweep {sweep} has no `reference` key; add e.g. reference = \"reference/NAME.json\"")
     result = run_sweep(spec, out_dir, quiet=quiet, resume=not no_resume,
-                       report=False if no_report else None)
+                       report=False if no_report else None, overwrite=overwrite)
     rows = list(result.rows)
     if is_thesis_sweep(rows):
         click.echo(table(rows))

@@ -27,6 +27,8 @@ BYTES_PER_PIXEL_CHANNEL = 36
 WAVEFRONT_BYTES_PER_SAMPLE = 160
 #: Ground-truth channels (colorshift.sim.render.integrators.common.GROUND_TRUTH) + object_id_sq.
 _GT_CHANNELS = 11 + 1
+#: Samples (pixels x spp) per pass when ``render.passes = 0`` (colorshift.sim.render.render).
+SAMPLES_PER_PASS = 8_000_000
 DEFAULT_MAX_MEMORY_GIB = 8.0
 DEFAULT_MAX_SAMPLES = 2 ** 32
 
@@ -44,8 +46,6 @@ class Cost:
 
 def render_cost(spec: dict) -> Cost:
     """The :class:`Cost` of rendering the checked scene ``spec`` (a dict from ``load_scene``)."""
-    from colorshift.sim.render.render import SAMPLES_PER_PASS
-
     cam, settings = spec["camera"], spec["render"]
     pixels = int(cam["width"]) * int(cam["height"])
     images = 1 + len(cam["filters"])

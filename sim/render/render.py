@@ -18,8 +18,7 @@ import numpy as np
 from colorshift.sim.scene.resolve import ResolvedScene
 from colorshift.sim.render.integrators.common import GROUND_TRUTH
 
-#: Samples (pixels x spp) per pass when ``render.passes = 0``.
-SAMPLES_PER_PASS = 8_000_000
+from colorshift.sim.render.budget import SAMPLES_PER_PASS  # noqa: E402  (one definition, no Dr.Jit import)
 
 
 @dataclass(frozen=True, eq=False)

@@ -120,7 +120,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "direct sun and sky light only, no shadows, no scattered light, no anti-aliasing; "
                           "deterministic, spp and seed unused; what sweeps with fast = true use).",
                           choices=INTEGRATORS),
-        "variant": Key("str", "auto", "Mitsuba variant: auto, llvm_ad_spectral, cuda_ad_spectral, scalar_spectral.",
+        "variant": Key("str", "auto", "Mitsuba variant: auto, llvm_ad_spectral, cuda_ad_spectral (scalar_spectral is refused: "
+                       "the integrators need a vectorised backend).",
                        choices=("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")),
         "max_depth": Key("int", 64, "volpath/volpathmis: longest path (bounces + scattering events).", 1, 4096),
         "sky_samples": Key("int", 1, "beer-lambert: sky directions per sample.", 1, 64),

@@ -32,14 +32,18 @@ def test_status_says_what_to_do():
     assert llvm.LLVMStatus("/x/libLLVM-19.so", 19, "found").usable
 
 
-def test_without_llvm_auto_falls_back_to_scalar_with_one_line(monkeypatch, capsys):
+def test_without_llvm_rendering_is_refused_with_what_to_install(monkeypatch):
+    """The scalar variant cannot run the project's integrators (mi.ShapePtr): refused, one line."""
     from colorshift.sim.render import variants
 
     monkeypatch.setattr(variants, "_has_cuda", lambda: False)
     monkeypatch.setattr(variants.llvm, "status", lambda: llvm.LLVMStatus(None, None, "missing"))
-    assert variants.choose_variant("auto") == "scalar_spectral"
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "falls back to the slow scalar_spectral" in err[0]
+    with pytest.raises(InputError, match="apt-get install libllvm19"):
+        variants.choose_variant("auto")
+    with pytest.raises(InputError, match="scalar_spectral cannot run"):
+        variants.choose_variant("scalar_spectral")
+    missing = llvm.LLVMStatus("/nonexistent/libLLVM-19.so", 19, "not-a-file")
+    assert not missing.usable and "is not a file" in missing.describe()
     with pytest.raises(InputError, match="llvm_ad_spectral is unavailable"):
         variants.choose_variant("llvm_ad_spectral")
     with pytest.raises(InputError, match="choose one of"):

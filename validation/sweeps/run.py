@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import time
@@ -14,7 +15,8 @@ from colorshift.errors import check_choice
 
 from colorshift.validation import dmax as dmax_mod
 from colorshift.validation.metrics import METRIC_KEYS
-from colorshift.files import atomic_write_bytes, atomic_write_csv, atomic_write_json, read_json, restore_value
+from colorshift.files import (_json_safe, atomic_write_bytes, atomic_write_csv, atomic_write_json, claim_run_folder,
+                              read_json, restore_value)
 from colorshift.validation.sweeps.backend import EstimatorBackend, default_backend
 from colorshift.validation.sweeps.evaluate import case_columns, evaluate_method
 from colorshift.validation.sweeps.grid import Case, expand
@@ -107,26 +109,64 @@ def _write_sample(path: Path, case: Case, data: CaseData, method_results: dict) 
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _load_case_file(path: Path, case: Case):
+def _rows_sha256(case_id, rows) -> str:
+    """SHA-256 of a case file's content as written (NaN as null): an edited or torn file differs."""
+    text = json.dumps(_json_safe({"case_id": case_id, "rows": rows}), sort_keys=True, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _write_case_file(path: Path, case: Case, rows: list, seconds: float) -> Path:
+    return atomic_write_json(path, {"case_id": case.case_id, "rows": rows, "seconds": seconds,
+                                    "sha256": _rows_sha256(case.case_id, rows)})
+
+
+_SCALAR = (str, int, float, bool, type(None))
+
+
+def _load_case_file(path: Path, case: Case, methods=None):
+    """The rows of a finished case, or None when the file is absent or damaged: unreadable, not
+    this case, rows that are not a list of flat records with a method and a status, or content
+    that does not match its recorded SHA-256 (hand-edited metric values are recomputed, not
+    reused)."""
     try:
         doc = read_json(path)
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     if not isinstance(doc, dict) or doc.get("case_id") != case.case_id \
-            or not isinstance(doc.get("rows"), list):
+            or not isinstance(doc.get("rows"), list) or not isinstance(doc.get("sha256"), str):
+        return None
+    if doc["sha256"] != _rows_sha256(doc["case_id"], doc["rows"]):
+        return None
+    for r in doc["rows"]:
+        if not isinstance(r, dict) or not all(isinstance(k, str) and isinstance(v, _SCALAR) for k, v in r.items()):
+            return None
+        if not isinstance(r.get("method"), str) or not isinstance(r.get("status"), str):
+            return None
+    if methods is not None and sorted(r["method"] for r in doc["rows"]) != sorted(methods):
         return None
     return [{k: restore_value(v) for k, v in r.items()} for r in doc["rows"]]
 
 
+def _legacy_run(out: Path, spec_hash: str) -> bool:
+    """A folder written before run markers existed: its sweep.json records the same spec."""
+    try:
+        doc = read_json(out / "sweep.json")
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("spec_hash") == spec_hash
+
+
 def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
               estimate: EstimatorBackend | None = None, report: bool | None = None,
-              max_cases: int | None = None) -> SweepResult:
+              max_cases: int | None = None, overwrite: bool = False) -> SweepResult:
     """Run (or resume) the sweep ``spec_path`` into ``out_dir``.
 
     ``quiet`` hides the progress bar; ``resume=False`` recomputes finished cases; ``estimate``
     replaces the ``estimator`` package (tests, other estimators); ``report`` overrides the
     spec's ``[report] enabled``; ``max_cases`` stops after computing that many new cases (the
-    CSVs then hold what is finished, and a later call resumes).
+    CSVs then hold what is finished, and a later call resumes). ``out_dir`` must be new, empty or
+    an earlier run of the same spec (:func:`colorshift.files.claim_run_folder`); ``overwrite``
+    replaces any other folder. Damaged case files (hash, layout) are recomputed.
     """
     spec = load_spec(spec_path) if not isinstance(spec_path, SweepSpec) else spec_path
     out = Path(out_dir)
@@ -139,7 +179,13 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     for m in spec.estimator_options:
         check_choice(m, methods, name="method of an [colorshift.estimator.METHOD] table")
     cases = expand(spec)
+    claim_run_folder(out, command="validate", key=spec.spec_hash, overwrite=overwrite,
+                     inputs=[spec.path] if getattr(spec, "path", None) else [],
+                     legacy=lambda d: _legacy_run(d, spec.spec_hash))
     (out / "cases").mkdir(parents=True, exist_ok=True)
+    from colorshift.files import clean_stale
+
+    clean_stale(out / "cases")
     atomic_write_json(out / "sweep.json", {
         "name": spec.name, "description": spec.raw.get("description", ""), "spec_hash": spec.spec_hash,
         "spec": spec.raw, "n_cases": len(cases), "methods": list(methods), "backend": backend.name,
@@ -149,12 +195,20 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         "relative_truth": spec.relative_truth, "noise_realisations": spec.noise_realisations})
     samples = _choose_samples(spec, cases)
     done: dict[str, list] = {}
+    damaged = []
     if resume:
         for c in cases:
-            rows = _load_case_file(out / "cases" / f"{c.case_id}.json", c)
+            path = out / "cases" / f"{c.case_id}.json"
+            rows = _load_case_file(path, c, methods)
+            if rows is None and path.exists():
+                damaged.append(path.name)
             if rows is not None and (c.case_id not in samples
                                      or (out / "samples" / f"{c.case_id}.npz").exists()):
                 done[c.case_id] = rows
+    if damaged and not quiet:
+        import sys
+        print(f"colorshift validate: recomputing {len(damaged)} damaged or edited case file(s): "
+              + ", ".join(damaged[:5]) + (" ..." if len(damaged) > 5 else ""), file=sys.stderr)
     n_resumed = len(done)
     todo = [c for c in cases if c.case_id not in done]
     if max_cases is not None:
@@ -179,8 +233,7 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
             if c.case_id in samples:
                 _write_sample(out / "samples" / f"{c.case_id}.npz", c, data, per_method)
             t_case = time.perf_counter() - t_start
-            path = atomic_write_json(out / "cases" / f"{c.case_id}.json",
-                                     {"case_id": c.case_id, "rows": rows, "seconds": t_case})
+            path = _write_case_file(out / "cases" / f"{c.case_id}.json", c, rows, t_case)
             done[c.case_id] = _load_case_file(path, c)
             if bar is not None:
                 bar.update(1)

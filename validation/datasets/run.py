@@ -140,10 +140,39 @@ def _remove_leftovers(out: Path) -> int:
     return n
 
 
+def _sample_record_problem(folder: Path, sample_id: str) -> str | None:
+    """Why a finished sample's sample.json cannot be reused (None: it can): unreadable, not this
+    sample, or listing files that are missing or of another size (a damaged or edited sample)."""
+    try:
+        record = read_json(folder / SAMPLE_JSON)
+    except (OSError, ValueError, RecursionError) as exc:
+        return f"unreadable ({type(exc).__name__})"
+    if not isinstance(record, dict) or record.get("sample_id") != sample_id:
+        return "is not this sample's record"
+    files = record.get("files")
+    if not isinstance(files, dict) or not all(isinstance(v, dict) for v in files.values()):
+        return "has no file list"
+    for name, want in files.items():
+        f = folder / str(name)
+        if "/" in str(name) or not f.is_file() or f.stat().st_size != want.get("bytes"):
+            return f"lists {name}, which is missing or of another size"
+    return None
+
+
 def _is_done(out: Path, sample_id: str) -> bool:
     folder = sample_dir(out, sample_id)
     if (folder / SAMPLE_JSON).is_file():
-        return True
+        bad = _sample_record_problem(folder, sample_id)
+        if bad is None:
+            return True
+        # Generate's own sample folder, damaged: set it aside and render the sample again.
+        from colorshift.files import make_temp_folder
+
+        print(f"colorshift dataset: {folder / SAMPLE_JSON} {bad}; rendering the sample again", file=sys.stderr)
+        aside = make_temp_folder(folder.parent, sample_id, suffix=".old")
+        os.replace(folder, aside / sample_id)
+        shutil.rmtree(aside, ignore_errors=True)
+        return False
     if folder.exists():
         raise InputError(f"{folder} exists without {SAMPLE_JSON}: it was not written by generate; "
                          "delete it and run again to render it")
@@ -300,7 +329,11 @@ def _row(out: Path, plan) -> dict:
     path = sample_dir(out, plan.sample_id) / SAMPLE_JSON
     if not path.is_file():
         raise DatasetError(f"{path} is missing after the run; run the same command again")
-    return manifest_row(out, read_json(path), sha256_file(path), path.stat().st_size)
+    try:
+        return manifest_row(out, read_json(path), sha256_file(path), path.stat().st_size)
+    except (ValueError, KeyError, TypeError, IndexError, AttributeError) as exc:
+        raise DatasetError(f"{path} is damaged ({type(exc).__name__}: {exc}); run the same command again "
+                           "to render that sample again") from None
 
 
 class _Progress:

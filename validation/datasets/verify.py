@@ -62,13 +62,58 @@ def verify(root, *, progress: bool = False) -> list[Problem]:
     rows = _manifest_rows(root, problems)
     if rows is None:
         return problems
-    _check_rows_index(rows, info, problems)
-    _check_unlisted(root, rows, problems)
+    if info is not None and not isinstance(info, dict):
+        problems.append(Problem(DATASET_JSON, "is not a JSON object"))
+        info = None
+    good = []
+    for i, row in enumerate(rows):
+        bad = _row_problem(row)
+        if bad:
+            problems.append(Problem(MANIFEST_PARQUET, f"row {i}: {bad}"))
+        else:
+            good.append(row)
+    _guard(MANIFEST_PARQUET, problems, _check_rows_index, rows, info, problems)
+    _guard(SAMPLES_DIR, problems, _check_unlisted, root, good, problems)
     from tqdm import tqdm
 
-    for row in tqdm(rows, unit="sample", desc="verify", disable=not progress, delay=1.0):
-        _check_sample(root, row, problems)
+    for row in tqdm(good, unit="sample", desc="verify", disable=not progress, delay=1.0):
+        _guard(str(row.get("dir")), problems, _check_sample, root, row, problems)
     return problems
+
+
+def _guard(where: str, problems: list, check, *args) -> None:
+    """Run one check; whatever it trips over becomes a Problem, so that verify reports every
+    problem it finds instead of stopping at the first damaged file."""
+    try:
+        check(*args)
+    except Exception as exc:  # noqa: BLE001 - a damaged file may make any library raise
+        problems.append(Problem(where, f"cannot be checked: {type(exc).__name__}: {exc}"[:400]))
+
+
+def _row_problem(row) -> str | None:
+    """Why a manifest row cannot be used (None if it can): the fields verify reads."""
+    if not isinstance(row, dict):
+        return "is not a record"
+    for key in ("dir", "files", "sample_id", "width", "height"):
+        if row.get(key) is None:
+            return f"has no {key}"
+    rel = str(row["dir"])
+    if rel.startswith("/") or ".." in Path(rel).parts or not rel.startswith(f"{SAMPLES_DIR}/"):
+        return f"dir {rel!r} is not a folder under {SAMPLES_DIR}/"
+    try:
+        files = json.loads(row["files"])
+    except (TypeError, ValueError):
+        return "files is not JSON"
+    if not isinstance(files, dict) or not all(
+            isinstance(k, str) and "/" not in k and isinstance(v, dict) and isinstance(v.get("bytes"), int)
+            and isinstance(v.get("sha256"), str) for k, v in files.items()):
+        return "files is not a map of file name to {bytes, sha256}"
+    try:
+        if int(row["width"]) < 1 or int(row["height"]) < 1:
+            return "width and height must be >= 1"
+    except (TypeError, ValueError):
+        return "width and height must be whole numbers"
+    return None
 
 
 def _manifest_rows(root: Path, problems: list) -> list[dict] | None:
@@ -154,7 +199,7 @@ def _check_sample(root: Path, row: dict, problems: list) -> None:
 def _read_json(p: Path, where: str, problems: list):
     try:
         return json.loads(p.read_text())
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RecursionError) as exc:
         problems.append(Problem(where, f"unreadable JSON: {exc}"))
         return None
 
@@ -180,11 +225,14 @@ def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: lis
     meta = _read_meta(folder / "meta.json", f"{rel}/meta.json", problems) if (folder / "meta.json").is_file() else None
     sample = _read_json(folder / SAMPLE_JSON, f"{rel}/{SAMPLE_JSON}", problems) \
         if (folder / SAMPLE_JSON).is_file() else None
+    if sample is not None and not isinstance(sample, dict):
+        problems.append(Problem(f"{rel}/{SAMPLE_JSON}", "is not a JSON object"))
+        sample = None
     if sample is not None:
         listed = {k: v for k, v in files.items() if k != SAMPLE_JSON}
         if sample.get("files") != listed or sample.get("sample_id") != row["sample_id"]:
             problems.append(Problem(f"{rel}/{SAMPLE_JSON}", "disagrees with the manifest"))
-    images = (meta or {}).get("images", {})
+    images = {k: v for k, v in ((meta or {}).get("images") or {}).items() if isinstance(v, dict)}
     for name in files:
         p = folder / name
         where = f"{rel}/{name}"
@@ -213,6 +261,8 @@ def _check_content(folder: Path, rel: str, row: dict, files: dict, problems: lis
                 _read_json(p, where, problems)
         except InputError as exc:
             problems.append(Problem(where, f"unreadable: {exc}"))
+        except Exception as exc:  # noqa: BLE001 - OpenEXR, Pillow and numpy raise their own types
+            problems.append(Problem(where, f"unreadable: {type(exc).__name__}: {exc}"[:400]))
 
 
 def _legend(meta) -> tuple[set | None, int | None]:

@@ -224,10 +224,6 @@ def check_output_folder(out, *, overwrite: bool, flag: str = "--overwrite", inpu
     return out
 
 
-#: The file inside every temporary folder of this project: who owns it (pid, process start).
-OWNER_FILE = ".colorshift-owner.json"
-
-
 def _process_start(pid: int) -> str | None:
     """The start time of process ``pid`` in clock ticks since boot (Linux), to tell a reused pid."""
     try:
@@ -256,13 +252,12 @@ def _alive(pid: int, start: str | None = None) -> bool:
 
 
 def make_temp_folder(parent, name: str, suffix: str = ".tmp") -> Path:
-    """A new temporary folder ``.NAME.csPID.XXXX<suffix>`` in ``parent`` that records its owner,
-    so that :func:`clean_stale` can remove it once the owning process is gone."""
+    """A new temporary folder ``.NAME.csPID-START.XXXX<suffix>`` in ``parent``: its name records
+    the owning process (pid and start time), so that :func:`clean_stale` can remove it once that
+    process is gone. Nothing is written inside: callers list what they put there."""
     parent = Path(parent)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.cs{os.getpid()}.", suffix=suffix, dir=parent))
-    owner = {"pid": os.getpid(), "start": _process_start(os.getpid()), "host": os.uname().nodename}
-    (tmp / OWNER_FILE).write_text(json.dumps(owner))
-    return tmp
+    start = _process_start(os.getpid()) or "0"
+    return Path(tempfile.mkdtemp(prefix=f".{name}.cs{os.getpid()}-{start}.", suffix=suffix, dir=parent))
 
 
 _STALE = None
@@ -271,42 +266,36 @@ _STALE = None
 def clean_stale(folder) -> list[Path]:
     """Remove this project's temporary leftovers in ``folder`` whose process is gone; returns them.
 
-    Only names this module makes are looked at (``.NAME.csPID.XXXX.tmp`` / ``.old``), and only
-    when their owner is dead: a folder must hold :data:`OWNER_FILE` naming this host and a pid
-    that no longer runs (or now runs another program); a file's pid is in its name. A live run's
-    files are never touched; anything else (a user's dot-files) is never touched.
+    Only names this module makes are looked at: folders ``.NAME.csPID-START.XXXX.tmp`` / ``.old``
+    (:func:`make_temp_folder`) and files ``.NAME.csPID.XXXX.tmp`` (:func:`atomic_write_bytes`), and
+    only when the process is dead (or the pid now belongs to a process started at another time). A
+    live run's files are never touched; anything else (a user's dot-files) is never touched. The
+    check is local: a folder shared by several hosts may hold a live run of another host (don't
+    share one output folder between machines).
     """
     import re
-    import socket
 
     global _STALE
     if _STALE is None:
-        _STALE = re.compile(r"^\..+\.cs(\d+)\.[A-Za-z0-9_]+\.(tmp|old)$")
+        _STALE = re.compile(r"^\..+\.cs(\d+)(?:-(\d+))?\.[A-Za-z0-9_]+\.(tmp|old)$")
     folder = Path(folder)
     removed = []
     try:
         entries = list(os.scandir(folder))
     except OSError:
         return removed
-    host = os.uname().nodename or socket.gethostname()
     for e in entries:
         m = _STALE.match(e.name)
         if not m:
             continue
-        pid = int(m.group(1))
+        pid, start = int(m.group(1)), m.group(2)
         try:
             if e.is_dir(follow_symlinks=False):
-                try:
-                    owner = json.loads((Path(e.path) / OWNER_FILE).read_text())
-                except (OSError, ValueError):
-                    continue   # not provably ours
-                if not isinstance(owner, dict) or owner.get("host") != host or owner.get("pid") != pid:
-                    continue
-                if _alive(pid, owner.get("start")):
+                if start is None or _alive(pid, start):
                     continue
                 shutil.rmtree(e.path, ignore_errors=True)
             elif e.is_file(follow_symlinks=False):
-                if _alive(pid):
+                if _alive(pid, start):
                     continue
                 os.unlink(e.path)
             else:
@@ -326,10 +315,6 @@ def replace_folder(tmp: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.replace(tmp, out)
-    try:
-        os.unlink(out / OWNER_FILE)
-    except FileNotFoundError:
-        pass
 
 
 @contextmanager

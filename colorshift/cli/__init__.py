@@ -76,8 +76,11 @@ def main(argv=None) -> int:
             click.echo(f"colorshift: error: {_usage_error(exc)}", err=True)
             return 2
         except click.exceptions.ClickException as exc:
-            click.echo(f"colorshift: error: {_one_line(exc.format_message())}", err=True)
-            return 2
+            if type(exc).show is not click.exceptions.ClickException.show:
+                exc.show()            # the project's own (e.g. `dataset verify`: not whole, exit 1)
+            else:
+                click.echo(f"colorshift: error: {_one_line(exc.format_message())}", err=True)
+            return exc.exit_code
         except click.exceptions.Exit as exc:
             return exc.exit_code
         except KeyboardInterrupt:

@@ -13,9 +13,11 @@ MAIN_CASE = "depth-8.3m_range-2.0m"
 @click.command()
 @click.option("--out", "out_dir", default="out/demo", show_default=True, type=click.Path(file_okay=False),
               help="Folder for everything the demo writes. It is built under a temporary name beside it and "
-                   "replaces an earlier demo's folder only when complete.")
+                   "replaces an earlier demo's folder only when complete; any other non-empty folder is "
+                   "refused unless --overwrite.")
 @click.option("--quick", is_flag=True, help="Small images and few samples (about 20 s): a smoke run.")
-def demo(out_dir, quick):
+@click.option("--overwrite", is_flag=True, help="Replace --out even if it is not an earlier demo's folder.")
+def demo(out_dir, quick, overwrite):
     """Render the thesis case 8.3 m deep / 2.0 m range, run every estimator on it, render the
     other four thesis cases, validate all five against ground truth, and write report.html.
 
@@ -43,7 +45,20 @@ def demo(out_dir, quick):
     def step(msg):
         click.echo(f"[{time.perf_counter() - t0:6.1f} s] {msg}")
 
+    from colorshift.files import RUN_MARKER, atomic_write_json, read_json
+
+    if final.is_dir() and any(final.iterdir()) and not overwrite:
+        try:
+            ours = read_json(final / RUN_MARKER).get("command") == "demo"
+        except (OSError, ValueError, AttributeError):
+            ours = False
+        if not ours:
+            from colorshift.errors import InputError
+
+            raise InputError(f"output folder {final} is not empty and is not an earlier demo's; choose a new "
+                             "folder or pass --overwrite to replace it")
     with atomic_folder(final, overwrite=True) as out:
+        atomic_write_json(out / RUN_MARKER, {"command": "demo", "key": "demo"})
         step(f"rendering the thesis case {MAIN_CASE}")
         res = render(resolve(load_scene(thesis_dir / f"{MAIN_CASE}.toml", small)), progress=True)
         write_render(res, out / "render")

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import textwrap
 
-from colorshift.files import OWNER_FILE, clean_stale, make_temp_folder
+from colorshift.files import clean_stale, make_temp_folder
 
 KILLED_WRITE = textwrap.dedent("""
     import os, signal, sys
@@ -31,7 +31,7 @@ def test_kill_9_during_the_final_write_leaves_only_a_hidden_folder_that_is_clean
     out = _killed_run(tmp_path)
     assert not out.exists()                                   # nothing half-written under the real name
     left = [p for p in tmp_path.iterdir() if p.name.startswith(".pair.")]
-    assert len(left) == 1 and (left[0] / OWNER_FILE).is_file()
+    assert len(left) == 1 and f".cs" in left[0].name and (left[0] / "unfiltered.exr").is_file()
     removed = clean_stale(tmp_path)
     assert removed == left and not left[0].exists()
     assert (tmp_path / "results.csv").read_bytes() == b"ok"   # finished files are never touched
@@ -45,12 +45,12 @@ def test_the_next_render_cleans_the_leftover(tmp_path):
                        *sum((["--set", s] for s in SMALL), []))
     assert code == 0, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pair", "results.csv"]
-    assert not (tmp_path / "pair" / OWNER_FILE).exists()
+    assert not [p for p in (tmp_path / "pair").iterdir() if p.name.startswith(".")]
 
 
 def test_a_live_run_and_a_users_files_are_never_cleaned(tmp_path):
     live = make_temp_folder(tmp_path, "mine")                   # this process: alive
-    user = tmp_path / ".pair.cs999999.abcd.tmp"                 # our name, but no owner file
+    user = tmp_path / ".pair.cs999999.abcd.tmp"                 # like ours, but no process start time
     user.mkdir()
     (tmp_path / ".hidden").write_text("a user's dot-file")
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
@@ -66,14 +66,8 @@ def test_a_live_run_and_a_users_files_are_never_cleaned(tmp_path):
 
 
 def test_a_reused_pid_does_not_keep_a_leftover_for_ever(tmp_path):
-    import json
-
+    """A folder named for a pid that is alive now but started at another time: the owner is gone."""
     stale = make_temp_folder(tmp_path, "pair")
-    owner = json.loads((stale / OWNER_FILE).read_text())
-    # pretend the folder belongs to an earlier process that had this pid (another start time)
-    owner["start"] = "1"
-    owner["pid"] = os.getppid()
-    renamed = tmp_path / stale.name.replace(f".cs{os.getpid()}.", f".cs{os.getppid()}.")
+    renamed = tmp_path / f".pair.cs{os.getppid()}-1.abcd.tmp"   # the parent process, "started" at tick 1
     stale.rename(renamed)
-    (renamed / OWNER_FILE).write_text(json.dumps(owner))
     assert clean_stale(tmp_path) == [renamed]

@@ -280,7 +280,8 @@ def generate(spec_path, out_dir, *, workers: int | None = None, scheduler: str |
         _check_resumable(out, info)
     # Every scene still to render is built once here (no Mitsuba; ~20 ms each, 1-2 % of a render), so
     # a combination the scene builder refuses fails before anything is written, not hours into a run.
-    missing = [p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()]
+    missing = [p for p in plans if not (sample_dir(out, p.sample_id) / SAMPLE_JSON).is_file()
+               or _sample_record_problem(sample_dir(out, p.sample_id), p.sample_id) is not None]
     _resolve_all(missing, progress is True)
     backend = "dask" if scheduler else "process-pool"
     n_workers = None if scheduler else min(workers or default_workers(), max(1, len(missing)))

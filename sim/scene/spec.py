@@ -404,6 +404,8 @@ def load_scene(path: str | Path, overrides: list[str] = ()) -> dict:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"scene file {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"scene file {path} is nested too deeply to be a scene") from None
     for text in overrides:
         apply_override(raw, *parse_override(text))
     spec = check_scene_dict(raw)

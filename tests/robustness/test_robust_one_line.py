@@ -36,7 +36,8 @@ def test_bad_overrides_are_one_line(capsys, tmp_path, override, match):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("content", [b"\xff\xfe\x00binary\x00", b"", b"[grid\n", b"grid = 5\n"])
+@pytest.mark.parametrize("content", [b"\xff\xfe\x00binary\x00", b"", b"[grid\n", b"grid = 5\n",
+                                     b"a = " + b"[" * 5000 + b"]" * 5000 + b"\n"])
 def test_a_broken_sweep_spec_is_one_line(capsys, tmp_path, content):
     spec = tmp_path / "spec.toml"
     spec.write_bytes(content)
@@ -51,6 +52,13 @@ def test_a_fifo_or_a_device_as_the_scene_neither_hangs_nor_fills_memory(tmp_path
     for scene in (fifo, "/dev/zero"):
         code, _, err = cli("render", scene, "--out", tmp_path / "o", timeout=60)
         one_line_error(code, err, match="not a regular file")
+
+
+def test_a_deeply_nested_scene_is_one_line(capsys, tmp_path):
+    scene = tmp_path / "deep.toml"
+    scene.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    code, _, err = _run(capsys, "render", scene, "--out", tmp_path / "o")
+    one_line_error(code, err, match="nested too deeply")
 
 
 def test_a_folder_as_the_scene_is_one_line(capsys, tmp_path):

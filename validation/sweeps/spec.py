@@ -120,6 +120,8 @@ def load_spec(path, overrides=()) -> SweepSpec:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"sweep spec {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"sweep spec {path} is nested too deeply to be a sweep spec") from None
     if not raw:
         # An empty file once ran one default case, which looks like a result but sweeps nothing.
         raise InputError(f"sweep spec {path} is empty; it needs at least a [grid] table "

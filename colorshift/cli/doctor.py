@@ -19,9 +19,13 @@ def doctor():
             click.echo(f"{pkg}: {md.version(pkg)}")
         except md.PackageNotFoundError:
             click.echo(f"{pkg}: not installed")
+    from colorshift.errors import InputError
+
     try:
         from colorshift.sim.render.variants import choose_variant
 
         click.echo(f"mitsuba variant (auto): {choose_variant('auto')}")
     except ImportError:
         pass
+    except InputError as exc:      # doctor reports what is missing instead of failing on it
+        click.echo(f"mitsuba variant (auto): none: {exc}")

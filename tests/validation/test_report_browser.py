@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from colorshift.validation.report import screenshots as shots
-from colorshift.validation.sweeps import sweep as sw
+from colorshift.validation import sweeps as sw
 
 HERE = Path(__file__).parent
 REASON = shots.why_not_available()

@@ -109,15 +109,20 @@ def load_spec(path, overrides=()) -> SweepSpec:
     TOML before the checks, as ``colorshift render --set`` does for a scene (e.g. ``case.width=96``)."""
     from colorshift.sim.scene.spec import apply_override, parse_override
 
+    from colorshift.files import read_input_text
+
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read sweep spec {path}: {exc.strerror or exc}") from None
+    text = read_input_text(path, what="sweep spec")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"sweep spec {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"sweep spec {path} is nested too deeply to be a sweep spec") from None
+    if not raw:
+        # An empty file once ran one default case, which looks like a result but sweeps nothing.
+        raise InputError(f"sweep spec {path} is empty; it needs at least a [grid] table "
+                         "(scenes/sweeps/README.md)")
     for text in overrides:
         apply_override(raw, *parse_override(text))
     return parse_spec(raw, name=path.stem, path=path)

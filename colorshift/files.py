@@ -128,6 +128,22 @@ def read_input_json(path, *, what: str):
         raise InputError(f"{what} {path} is nested too deeply") from None
 
 
+def read_input_toml(path, *, what: str) -> dict:
+    """TOML from :func:`read_input_text`; a syntax error is an :class:`InputError` with the reason.
+    ``what`` names the kind of file in messages ("scene file", "sweep spec")."""
+    import tomllib
+
+    from colorshift.errors import InputError
+
+    text = read_input_text(path, what=what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{what} {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"{what} {path} is nested too deeply to be a {what}") from None
+
+
 def read_json(path):
     return json.loads(Path(path).read_text())
 

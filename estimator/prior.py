@@ -335,14 +335,10 @@ def save(prior: OpticsPrior, path) -> Path:
 
 def load(path) -> OpticsPrior:
     """Read a prior written by :func:`save` (or by hand); every problem is one clear line."""
-    from colorshift.files import read_input_text
+    from colorshift.files import read_input_json
 
     p = Path(path)
-    text = read_input_text(p, what="prior file")
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"prior file {p} is not valid JSON: {exc.msg} at line {exc.lineno}") from None
+    data = read_input_json(p, what="prior file")
     try:
         return OpticsPrior.from_dict(data)
     except InputError as exc:

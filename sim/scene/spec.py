@@ -396,16 +396,10 @@ def check_scene_dict(raw: dict) -> dict:
 
 def load_scene(path: str | Path, overrides: list[str] = ()) -> dict:
     """Read a scene file, apply ``overrides`` (``KEY.PATH=VALUE``), and check it."""
-    from colorshift.files import read_input_text
+    from colorshift.files import read_input_toml
 
     path = Path(path)
-    text = read_input_text(path, what="scene file")
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scene file {path} is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(f"scene file {path} is nested too deeply to be a scene") from None
+    raw = read_input_toml(path, what="scene file")
     for text in overrides:
         apply_override(raw, *parse_override(text))
     spec = check_scene_dict(raw)

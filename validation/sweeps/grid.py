@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,14 +54,9 @@ def scene_path(spec: SweepSpec, name: str) -> Path:
 
 
 def _read_scene_file(path: Path) -> dict:
-    try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"scene file {path} does not exist") from None
-    except OSError as exc:
-        raise InputError(f"cannot read scene file {path}: {exc.strerror or exc}") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"scene file {path} is not valid TOML: {exc}") from None
+    from colorshift.files import read_input_toml
+
+    return read_input_toml(path, what="scene file")
 
 
 def _render_table(spec: SweepSpec) -> dict:

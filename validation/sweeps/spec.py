@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -109,16 +108,10 @@ def load_spec(path, overrides=()) -> SweepSpec:
     TOML before the checks, as ``colorshift render --set`` does for a scene (e.g. ``case.width=96``)."""
     from colorshift.sim.scene.spec import apply_override, parse_override
 
-    from colorshift.files import read_input_text
+    from colorshift.files import read_input_toml
 
     path = Path(path)
-    text = read_input_text(path, what="sweep spec")
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"sweep spec {path} is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(f"sweep spec {path} is nested too deeply to be a sweep spec") from None
+    raw = read_input_toml(path, what="sweep spec")
     if not raw:
         # An empty file once ran one default case, which looks like a result but sweeps nothing.
         raise InputError(f"sweep spec {path} is empty; it needs at least a [grid] table "

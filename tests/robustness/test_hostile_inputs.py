@@ -56,9 +56,11 @@ def _mutate(base: dict, data) -> dict:
             del node[last]
         elif action is ADD and isinstance(node, dict):
             node[data.draw(st.sampled_from(["bogus", "depth", "kind", "0"]), label="new key")] = \
-                data.draw(HOSTILE, label="new value")
+                copy.deepcopy(data.draw(HOSTILE, label="new value"))
         else:
-            node[last] = data.draw(HOSTILE, label="value")
+            # A copy: sampled_from hands out the same list objects every time, and a later
+            # mutation inside one would change it for every other example (or make it cyclic).
+            node[last] = copy.deepcopy(data.draw(HOSTILE, label="value"))
     return doc
 
 

@@ -57,6 +57,10 @@ def versions() -> dict[str, str]:
     return out
 
 
+#: The first filter's image under a filter-free name (what ``colorshift estimate`` reads by default).
+ALIAS = "filtered"
+
+
 def image_files(filters: list[str], jpeg: bool) -> dict[str, dict[str, str]]:
     """File names of each image: {"unfiltered": {...}, "filtered": {...}, "filtered-<f>": {...}}."""
     ext = "jpg" if jpeg else "png"
@@ -65,8 +69,22 @@ def image_files(filters: list[str], jpeg: bool) -> dict[str, dict[str, str]]:
         key = f"filtered-{Path(f).stem if f.lower().endswith('.csv') else f}"
         out[key] = {"linear_file": f"{key}.exr", "file": f"{key}.{ext}", "filter": f}
         if i == 0:
-            out["filtered"] = {"linear_file": "filtered.exr", "file": f"filtered.{ext}", "filter": f}
+            out[ALIAS] = {"linear_file": "filtered.exr", "file": f"filtered.{ext}", "filter": f}
     return out
+
+
+def _write_alias(folder: Path, images) -> None:
+    """``filtered.*`` as a hard link to the first filter's files: one file on disk with two names
+    (a copy only where the file system has no hard links)."""
+    if ALIAS not in images:
+        return
+    alias = images[ALIAS]
+    first = next(v for k, v in images.items() if k != ALIAS and k != "unfiltered" and v.filter == alias.filter)
+    for src, dst in ((first.linear_file, alias.linear_file), (first.file, alias.file)):
+        try:
+            os.link(folder / src, folder / dst)
+        except OSError:       # e.g. a FAT or some network file systems
+            shutil.copyfile(folder / src, folder / dst)
 
 
 def host_facts() -> dict:
@@ -179,7 +197,9 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timi
     meta = render_metadata(result, isp_meta, isp_seed, timings=timings_file is None)
     tmp = make_temp_folder(out.parent, out.name)
     try:
-        for info in meta.images.values():
+        for key, info in meta.images.items():
+            if key == ALIAS:
+                continue
             name = info.filter
             imageio.write_exr_rgb(tmp / info.linear_file, result.linear[name])
             img = processed[name]
@@ -187,6 +207,7 @@ def write_render(result: RenderResult, out_dir, *, overwrite: bool = False, timi
                 imageio.write_bytes(tmp / info.file, img.jpeg_bytes)
             else:
                 imageio.write_png(tmp / info.file, np.asarray(img.pixels))
+        _write_alias(tmp, meta.images)
         imageio.write_exr(tmp / "ground_truth.exr", result.ground_truth)
         if timings_file is not None:
             timings = {"timings_s": result.timings_s, "host": host_facts()}

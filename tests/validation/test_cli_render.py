@@ -33,6 +33,10 @@ def test_render_writes_every_file_and_meta(run_cli, tmp_path):
     lin = imageio.read_exr_rgb(out / "filtered.exr")
     assert lin.shape == (18, 32, 3) and np.all(np.isfinite(lin))
     assert np.array_equal(lin, imageio.read_exr_rgb(out / "filtered-flip4-dive.exr"))
+    # the alias is the first filter's file under a second name, not a second file
+    assert (out / "filtered.exr").samefile(out / "filtered-flip4-dive.exr")
+    assert (out / "filtered.png").samefile(out / "filtered-flip4-dive.png")
+    assert not (out / "filtered-flip4-deep.exr").samefile(out / "filtered-flip4-dive.exr")
     png = imageio.read_image(out / "unfiltered.png")
     assert png.shape == (18, 32, 3) and png.dtype == np.uint8
 

@@ -25,14 +25,19 @@ import click
               help="What methods see: the processed 'images' (PNG, as sweeps) or the 'linear' EXRs.")
 @click.option("--split", default=None, help="Score only the samples of this split (train, val, test).")
 @click.option("--no-report", is_flag=True, help="Skip report.html.")
+@click.option("--no-resume", is_flag=True, help="Score every sample again instead of reusing finished ones.")
+@click.option("--overwrite", is_flag=True,
+              help="Replace --out when it holds anything but an earlier evaluation with the same inputs.")
 @click.option("--quiet", is_flag=True, help="No progress line.")
 def evaluate(dataset, out_dir, methods, predictions, quantity, png_scale_m, estimator_input, split,
-             no_report, quiet):
+             no_report, no_resume, overwrite, quiet):
     """Score DATASET (a `colorshift dataset generate` folder) into --out.
 
     Every sample is judged against its ground truth by what the prediction declares it is
     (range, z or path; absolute or relative; sense), with the metrics of `colorshift validate`,
     beside the no-information constant. A prediction that looks mis-declared is warned about.
+    --out must be new, empty or an earlier evaluation with the same inputs and options; an
+    interrupted evaluation resumes from its finished samples (OUT/samples/<id>.json).
     """
     import warnings
 
@@ -56,7 +61,7 @@ def evaluate(dataset, out_dir, methods, predictions, quantity, png_scale_m, esti
         result = evaluate_dataset(dataset, out_dir, methods=methods or None, predictions=predictions,
                                   quantity=quantity, estimator_input=estimator_input,
                                   png_scale_m=png_scale_m, split=split, report=not no_report,
-                                  on_sample=progress)
+                                  on_sample=progress, resume=not no_resume, overwrite=overwrite)
     n_q = sum(1 for w in caught if issubclass(w.category, QuantityWarning))
     for w in caught:
         if not issubclass(w.category, QuantityWarning):

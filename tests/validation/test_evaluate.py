@@ -240,3 +240,55 @@ def test_a_constant_map_has_no_range_resolution():
     noisy = 2.0 * r[None] + rng.normal(0.0, 0.1, (3, 30, 40))
     good = range_resolution(noisy, range_m=r, path_m=r + depth, depth_m=depth, min_pixels=4)
     assert 0.03 < good.resolution_m[0] < 0.08
+
+
+def test_an_interrupted_evaluation_resumes_and_rescoring_follows_the_inputs(smoke, tmp_path, monkeypatch, run_cli):
+    from colorshift.validation.datasets import open_dataset
+    from colorshift.validation.datasets.reader import Dataset
+    from colorshift.validation.evaluate import evaluate_dataset
+
+    pred = tmp_path / "pred"
+    pred.mkdir()
+    for s in open_dataset(smoke, parts=("ground_truth",)):
+        np.save(pred / f"{s.sample_id}.npy", s.ground_truth["range"])
+    loaded = []
+    real_getitem = Dataset.__getitem__
+    monkeypatch.setattr(Dataset, "__getitem__", lambda self, i: loaded.append(i) or real_getitem(self, i))
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_three(i, n):
+        if i == 3:
+            raise Stop
+
+    out = tmp_path / "o"
+    kw = dict(predictions=pred, quantity="range", report=False)
+    with pytest.raises(Stop):
+        evaluate_dataset(smoke, out, on_sample=stop_after_three, **kw)
+    assert len(list((out / "samples").glob("*.json"))) == 3 and not (out / "results.csv").exists()
+    loaded.clear()
+    first = evaluate_dataset(smoke, out, **kw)
+    assert len(loaded) == 5                      # only the five unfinished samples were read again
+    assert len(first.rows) == 8 and all(r["abs_rel"] < 1e-6 for r in first.rows)
+    # an edited prediction is scored again; the others are reused
+    np.save(pred / "s000001.npy", 2 * np.load(pred / "s000001.npy"))
+    loaded.clear()
+    second = evaluate_dataset(smoke, out, **kw)
+    assert len(loaded) == 1
+    by_id = {r["sample_id"]: r for r in second.rows}
+    assert by_id["s000001"]["abs_rel"] > 0.9 and by_id["s000000"]["abs_rel"] < 1e-6
+    # a hand-edited row file is not trusted (negative control of the checksum)
+    f = out / "samples" / "s000002.json"
+    f.write_text(f.read_text().replace('"abs_rel": 0', '"abs_rel": 5', 1))
+    loaded.clear()
+    evaluate_dataset(smoke, out, **kw)
+    assert len(loaded) == 1
+    # another evaluation into the same folder is refused, not mixed in; --overwrite replaces it
+    code, _, err = run_cli("evaluate", smoke, "--out", out, "--predictions", pred, "--quantity", "z",
+                           "--no-report")
+    assert code == 2 and "another spec" in err and "Traceback" not in err
+    code, _, err = run_cli("evaluate", smoke, "--out", out, "--predictions", pred, "--quantity", "z",
+                           "--no-report", "--overwrite")
+    assert code == 0, err
+    assert all(r["declared"].startswith("z") for r in _rows(out))

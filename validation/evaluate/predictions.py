@@ -65,6 +65,11 @@ def _find(folder: Path, sample_id: str) -> Path:
     return found[0]
 
 
+def prediction_file(folder, sample_id: str) -> Path:
+    """The file of sample ``sample_id``'s prediction in ``folder`` (refused, naming it, if none)."""
+    return _find(Path(folder), sample_id)
+
+
 def read_prediction(folder, sample_id: str, shape, *, png_scale_m: float = PNG_SCALE_M) -> np.ndarray:
     """Sample ``sample_id``'s predicted map from ``folder`` as H x W float32 (NaN = none)."""
     path = _find(Path(folder), sample_id)

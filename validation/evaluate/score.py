@@ -116,20 +116,24 @@ def _method_rows(s, methods, backend, est_input, options, min_valid_pixels):
 def evaluate_dataset(dataset, out_dir, *, methods=None, predictions=None, quantity=None,
                      estimator_input: str = "images", options=None, png_scale_m: float | None = None,
                      split: str | None = None, min_valid_pixels: int = 16, report: bool = True,
-                     on_sample=None) -> EvaluateResult:
+                     on_sample=None, resume: bool = True, overwrite: bool = False) -> EvaluateResult:
     """Score ``dataset`` (a folder) into ``out_dir``: ``methods`` (names, ``module:function`` or
     entry-point names; :data:`DEFAULT_METHODS` if neither they nor ``predictions`` are given)
     and/or the prediction folder ``predictions`` (:mod:`.predictions`; ``quantity`` overrides its
     ``quantity.json``). ``estimator_input``: the processed ``images`` (PNG, as the sweeps' pixels)
     or the ``linear`` EXRs. ``split`` keeps only samples of that split. ``on_sample(i, n)`` is
     called after each sample. Writes results.csv, dmax.csv, sweep.json (what the report reads)
-    and report.html; every file atomically."""
+    and report.html; every file atomically. ``out_dir`` must be new, empty or an earlier
+    evaluation with the same inputs and options (``overwrite`` replaces anything else); an
+    interrupted evaluation resumes from its finished samples (:mod:`.resume`; ``resume=False``
+    scores every sample again)."""
     from colorshift.errors import check_choice
-    from colorshift.files import atomic_write_csv, atomic_write_json
+    from colorshift.files import atomic_write_csv, atomic_write_json, claim_run_folder
 
     from colorshift.validation import dmax as dmax_mod
     from colorshift.validation.datasets import open_dataset
-    from colorshift.validation.evaluate.predictions import PNG_SCALE_M, read_prediction, read_quantity
+    from colorshift.validation.evaluate import resume as rs
+    from colorshift.validation.evaluate.predictions import PNG_SCALE_M, prediction_file, read_prediction, read_quantity
     from colorshift.validation.sweeps.backend import default_backend
 
     check_choice(estimator_input, INPUTS, name="estimator input")
@@ -149,19 +153,36 @@ def evaluate_dataset(dataset, out_dir, *, methods=None, predictions=None, quanti
         splits = sorted({str(r.get("split", "")) for r in ds.rows})
         raise InputError(f"no sample of split {split!r}; the dataset's splits: {', '.join(splits)}")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    png_scale = PNG_SCALE_M if png_scale_m is None else png_scale_m
+    key = rs.run_key(dataset=ds.info, methods=methods, options=options or {}, estimator_input=estimator_input,
+                     predictions=Path(predictions).name if predictions is not None else None,
+                     quantity=pred_q.label() if pred_q else None, png_scale_m=png_scale, split=split,
+                     min_valid_pixels=min_valid_pixels)
+    # every prediction file is found (or refused, naming the sample) before anything is written
+    pred_files = {i: prediction_file(predictions, str(ds.rows[i]["sample_id"])) if predictions is not None else None
+                  for i in indices}
+    claim_run_folder(out, command="evaluate", key=key, overwrite=overwrite,
+                     inputs=[dataset, predictions])
     rows = []
     for n, i in enumerate(indices):
-        s = ds[i]
-        common = _sample_columns(s)
-        if methods:
-            for m, row, _ in _method_rows(s, methods, backend, estimator_input, options or {}, min_valid_pixels):
-                rows.append({**common, "method": m, **row})
-        if predictions is not None:
-            pred = read_prediction(predictions, s.sample_id, np.shape(s.ground_truth["range"]),
-                                   png_scale_m=PNG_SCALE_M if png_scale_m is None else png_scale_m)
-            rows.append({**common, "method": PREDICTIONS_METHOD, "primary": Path(predictions).name,
-                         **score_map(pred, s.ground_truth, pred_q, min_valid_pixels=min_valid_pixels)})
+        sample_id = str(ds.rows[i]["sample_id"])
+        pred_path = pred_files[i]
+        fingerprint = rs.sample_fingerprint(ds.rows[i], pred_path)
+        done = rs.load_rows(rs.rows_file(out, sample_id), fingerprint) if resume else None
+        if done is None:
+            done = []
+            s = ds[i]
+            common = _sample_columns(s)
+            if methods:
+                for m, row, _ in _method_rows(s, methods, backend, estimator_input, options or {}, min_valid_pixels):
+                    done.append({**common, "method": m, **row})
+            if predictions is not None:
+                pred = read_prediction(predictions, s.sample_id, np.shape(s.ground_truth["range"]),
+                                       png_scale_m=png_scale)
+                done.append({**common, "method": PREDICTIONS_METHOD, "primary": Path(predictions).name,
+                             **score_map(pred, s.ground_truth, pred_q, min_valid_pixels=min_valid_pixels)})
+            rs.write_rows(rs.rows_file(out, sample_id), fingerprint, done)
+        rows.extend(done)
         if on_sample is not None:
             on_sample(n + 1, len(indices))
     cols = list(dict.fromkeys(k for r in rows for k in r))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import time
 from pathlib import Path
 
@@ -69,7 +71,11 @@ def demo(out_dir, quick, overwrite):
             args = ["--unfiltered", str(pair / f"unfiltered.{ext}"), "--filtered", str(pair / f"filtered.{ext}"),
                     "--method", method, "--meta", str(pair / "meta.json"), "--out", str(out / f"estimate-{method}"),
                     "--quiet"]
-            estimate.main(args=args, standalone_mode=False)
+            # the estimate writes inside the demo's temporary folder: say where its files will be
+            said = io.StringIO()
+            with contextlib.redirect_stdout(said):
+                estimate.main(args=args, standalone_mode=False)
+            click.echo(said.getvalue().replace(str(out), str(final)), nl=False)
         step("rendering the five thesis cases")
         for scene in sorted(thesis_dir.glob("*.toml")):
             over = small or ["camera.width=480", "camera.height=270"]

@@ -165,7 +165,8 @@ def input_files(spec: dict) -> list[Path]:
     for n in names:
         if not n:
             continue
-        p = Path(n) if Path(n).is_absolute() else base / n
+        # found as the scene resolves it: where we run, else next to the scene file
+        p = Path(n) if Path(n).is_absolute() or Path(n).exists() else base / n
         try:
             if p.is_file():
                 found.append(p)

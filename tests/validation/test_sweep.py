@@ -428,6 +428,28 @@ def test_grid_expansion_order_ids_and_seeds(tmp_path):
     assert spec.dmax_setting == ("method",)
 
 
+def test_an_edited_curve_file_makes_new_cases(tmp_path):
+    """A case that reads a CSV (here the filter) is known by the file's content, so a resumed
+    sweep never reuses results made from the old curve; an unrelated file changes nothing."""
+    import numpy as np
+
+    curve = tmp_path / "edge.csv"
+    wl = np.arange(360.0, 831.0, 5.0)
+
+    def write_edge(mid_nm):
+        rows = "\n".join(f"{w:g},{1 / (1 + np.exp(-(w - mid_nm) / 8)):.6f}" for w in wl)
+        curve.write_text("wavelength_nm,transmittance\n" + rows + "\n")
+
+    write_edge(580.0)
+    text = SPEC_TEXT.replace('isp = "raw"', 'isp = "raw"\nfilter = "edge.csv"')
+    ids = [c.case_id for c in sw.expand(sw.load_spec(_spec(tmp_path, text)))]
+    (tmp_path / "unrelated.csv").write_text("x\n1\n")
+    assert [c.case_id for c in sw.expand(sw.load_spec(_spec(tmp_path, text)))] == ids
+    write_edge(600.0)
+    moved = [c.case_id for c in sw.expand(sw.load_spec(_spec(tmp_path, text)))]
+    assert not set(moved) & set(ids)
+
+
 def test_named_waters_and_isp_resolve(tmp_path):
     text = SPEC_TEXT.replace('water = "IB"', 'water = "murky"') + """
 [waters.murky]

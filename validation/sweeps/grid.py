@@ -15,6 +15,7 @@ scene's ``render.seed`` is ``derive(case seed, "render") mod 2^31``; the case id
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 from dataclasses import dataclass
@@ -74,6 +75,24 @@ def scene_identity(scene: dict) -> dict:
     return ident
 
 
+def _file_contents(scene: dict, files: dict) -> dict:
+    """``{"files": {name: sha256}}`` of the meshes and CSV curves a case reads (not its scene file,
+    whose content is in the identity already), so that an edited mesh or curve is a new case and a
+    resumed sweep does not reuse results made from the old one; ``{}`` when it reads none."""
+    from colorshift.sim.render.output import input_files
+
+    scene_file = scene["scene"].get("file")
+    out = {}
+    for p in input_files(scene):
+        if scene_file and str(p) == str(scene_file):
+            continue
+        key = ("sha256", Path(p).resolve())
+        if key not in files:
+            files[key] = hashlib.sha256(Path(p).read_bytes()).hexdigest()
+        out[Path(p).name] = files[key]
+    return {"files": out} if out else {}
+
+
 def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
     """One case from its given keys (``[case]`` and the grid point); ``files`` caches scene files."""
     from colorshift.sim.scene.spec import check_scene_dict
@@ -93,6 +112,9 @@ def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
     if path is not None:
         scene["scene"]["file"] = str(path)
         scene["scene"]["base_dir"] = str(path.parent)
+    elif spec.path is not None:
+        # CSV curves and meshes named in [case] are found next to the spec when not where we run
+        scene["scene"]["base_dir"] = str(spec.path.parent.resolve())
     values = case_scene.case_values(scene, given, from_file=base is not None)
     identity = scene_identity(scene)
     # How the case is imaged is not what it is: fast and rendered, the same scene draws the same noise.
@@ -102,6 +124,7 @@ def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
     # Known by its file's name, not by where the checkout lies or how the spec spells the path.
     named = {**values, "scene": Path(str(values["scene"])).name if values["scene"] else ""}
     ident = {"scene": identity, "values": named, "runner": "fast" if spec.fast else "render",
+             **_file_contents(scene, files),
              "noise_realisations": spec.noise_realisations, "seed": spec.seed,
              "resolution_block_px": spec.resolution_block_px,
              "methods": list(spec.methods), "estimator": spec.estimator_options,

@@ -6,7 +6,8 @@
   one luminance channel (unused) plus the integrator's AOVs.
 * ``beer-lambert``: nothing else. The water, sun and sky live in the integrator's tables.
 * ``volpath``/``volpathmis`` (docs/design.md section 4): the water is a ``homogeneous`` medium with
-  sigma_t = c(l) and albedo = b(l)/c(l) over 360-830 nm and a tabulated phase function, inside
+  sigma_t = c(l) and albedo = b(l)/c(l) over 360-830 nm and the per-wavelength phase function
+  ``colorshift_water_phase`` (:mod:`colorshift.sim.render.phase_tables`), inside
   a large box with a ``null`` BSDF whose top face is the flat surface z = 0; the camera sits in
   it. The sun is a ``directional`` emitter along the *refracted* direction with the refracted
   beam's irradiance (a delta light behind a specular interface could not be reached); the sky
@@ -23,7 +24,8 @@ import numpy as np
 from colorshift.sim.scene.resolve import ResolvedScene
 from colorshift.sim.spectral import GRID_NM
 from colorshift.sim.render.integrators.common import SceneConstants
-from colorshift.sim.render.light_tables import PHASE_BINS, light_tables, phase_table
+from colorshift.sim.render.light_tables import light_tables
+from colorshift.sim.render.phase_tables import water_phase
 
 SAMPLER = "independent"
 BOX_HALF_WIDTH_M = 1000.0
@@ -114,12 +116,13 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
         w = r.water
         c = w.attenuation_per_m
         albedo = np.clip(w.scattering_per_m / c, 0.0, 1.0)
-        phase = phase_table(r)
+        from colorshift.sim.render.phase_tables import mitsuba_phase_dict
+
+        phase = mitsuba_phase_dict(water_phase(w), r.responses.weights.reshape(n_channels, -1).sum(axis=0))
         # An all-zero spectrum cannot be tabulated (Mitsuba wants probability mass): use 0.0.
         scene_dict["water"] = {"type": "homogeneous", "sigma_t": _spectrum(c),
                                "albedo": _spectrum(albedo) if np.any(albedo > 0) else 0.0,
-                               "scale": 1.0,
-                               "phase": {"type": "tabphase", "values": ", ".join(f"{x:.9g}" for x in phase)}}
+                               "scale": 1.0, "phase": phase}
         sensor["medium"] = {"type": "ref", "id": "water"}
         box = (mi.ScalarTransform4f().translate([0.0, 0.0, -BOX_DEPTH_M / 2])
                .scale([BOX_HALF_WIDTH_M, BOX_HALF_WIDTH_M, BOX_DEPTH_M / 2]))

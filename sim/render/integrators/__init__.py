@@ -5,7 +5,10 @@
 ``colorshift_channels``      wraps Mitsuba's volpath/volpathmis: samples wavelengths from the
                              camera x filter responses and writes one AOV per image channel.
 
-Both also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same primary rays.
+``colorshift_water_phase`` (a phase plugin, :mod:`colorshift.sim.render.water_phase`) is the
+water's per-wavelength phase function for volpath/volpathmis.
+
+Both integrators also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same primary rays.
 """
 
 import mitsuba as mi
@@ -17,3 +20,6 @@ def register() -> None:
 
     mi.register_integrator("colorshift_beer_lambert", lambda props: BeerLambertIntegrator(props))
     mi.register_integrator("colorshift_channels", lambda props: ChannelsIntegrator(props))
+    from colorshift.sim.render.water_phase import register as register_phase
+
+    register_phase()

@@ -17,7 +17,10 @@ reflection on an object is estimated, each with one sample per camera sample:
        which is lit as in (a) (one interreflection: sand lighting a wall from below).
 =====  ======================================================================================
 
-The phase function is the water's tabulated mixture at 550 nm. Paths with more events are not
+The phase function is the water's, per wavelength (:mod:`colorshift.sim.render.phase_tables`):
+one node table per component (pure sea water, particles) read by linear interpolation, each
+multiplying its own spectral table (b_k(l) inside the sums), and directions for (d) drawn from
+the fixed sampling mixture with weight p_k / pdf. Paths with more events are not
 estimated: in very clear water, where b/c reaches 0.3 in the blue, multiple scattering is a few
 percent of the blue light (``volpathmis`` has it all; see the renderer benchmark).
 
@@ -32,7 +35,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from colorshift.sim.render.light_tables import PHASE_BINS, LightTables
+from colorshift.sim.render.light_tables import LightTables
+from colorshift.sim.render.water_phase import DrJitPhase
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
                      primary_hit)
 
@@ -59,14 +63,13 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         # Tables are laid out (material, path node, channel) so that one gather of a Color3f
         # fetches the three channels of an image.
         self.n_images = self.channel_count // 3
-        for name in ("f_sun", "f_sky", "fb_sun", "fb_sky"):
+        for name in ("f_sun", "f_sky", "g_sky", "ff_sun", "ff_sky"):
             setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
-        for name in ("g_sky", "h_sun", "h_sky", "ff_sun", "ff_sky"):
-            setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
+        # one table per phase component (water, particles)
+        for name in ("fb_sun", "fb_sky", "h_sun", "h_sky"):
+            setattr(self, name, [mi.Float(np.ravel(np.moveaxis(t, 0, -1))) for t in getattr(tables, name)])
         self.ff_nodes = tables.ff_sun.shape[-1]
-        self.phase = mi.Float(tables.phase_per_sr)
-        bin_width = 2.0 / PHASE_BINS
-        self.phase_distribution = mi.DiscreteDistribution(mi.Float(tables.phase_per_sr * bin_width))
+        self.phase = DrJitPhase(tables.phase_nodes_per_sr, tables.phase_sampling)
         self.rate = float(tables.sampling_rate_per_m)
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
         self.use_sun, self.use_sky = bool(sun), bool(sky)
@@ -80,21 +83,24 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
     # -- helpers -----------------------------------------------------------------------------
 
     def _phase(self, cos_theta, active):
-        i = dr.minimum(mi.UInt32(dr.floor((cos_theta + 1.0) * (0.5 * PHASE_BINS))), PHASE_BINS - 1)
-        return dr.gather(mi.Float, self.phase, i, active)
+        """p_k(cos_theta) of each phase component, 1/sr (a list, one per component table)."""
+        return self.phase.component_values(cos_theta, active)
 
-    def _sample_phase(self, axis, u1, u2):
-        """A direction w with cos(w, axis) drawn from the tabulated phase function; the weight
-        phase / pdf is exactly 1 because the pdf is the same binned table."""
-        index, u_rest, _ = self.phase_distribution.sample_reuse_pmf(u1)
-        mu = -1.0 + (mi.Float(index) + u_rest) * (2.0 / PHASE_BINS)
-        sin_t = dr.safe_sqrt(1.0 - mu * mu)
-        phi = 2 * dr.pi * u2
-        local = mi.Vector3f(sin_t * dr.cos(phi), sin_t * dr.sin(phi), mu)
-        return mi.Frame3f(axis).to_world(local)
+    def _sample_phase(self, axis, u1, u2, u3, active):
+        """A direction w with cos(w, axis) drawn from the sampling mixture of the phase
+        components; returns (w, [p_k / pdf]): the weight of each component's table."""
+        w, mu = self.phase.sample_direction(axis, u1, u2, u3, active)
+        vals = self.phase.component_values(mu, active)
+        pdf = self.phase.pdf(vals)
+        return w, [dr.select(pdf > 0, v / pdf, 0.0) for v in vals]
 
     def _add(self, acc, table, weight, mat, path, active, *, per_material=True, pair=None):
-        """acc += weight * table(path) for a per-material, material-free or per-pair table."""
+        """acc += weight * table(path) for a per-material, material-free or per-pair table.
+        ``table`` may be a list of component tables with ``weight`` a list of their weights."""
+        if isinstance(table, list):
+            for t, w in zip(table, weight):
+                self._add(acc, t, w, mat, path, active, per_material=per_material, pair=pair)
+            return
         if pair is not None:
             i, f = path_index(path, self.ff_nodes)
             row = (mat * self.n_materials + pair) * self.ff_nodes + i
@@ -121,18 +127,20 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         return s, norm / (self.rate * dr.exp(-self.rate * s))
 
     def _light_object(self, acc, scene, sampler, si, n, mat, extra_path, weight, active, sun_table, sky_table,
-                      pair=None):
+                      pair=None, parts=None):
         """Sun and sky on an object point (si, normal n facing the viewer), reflected into a path
         that has ``extra_path`` more metres of water after the object. With ``pair`` (the
-        material of this point), the tables are per pair (mat = the first object's material)."""
+        material of this point), the tables are per pair (mat = the first object's material).
+        With ``parts`` (a list of weights), the tables are lists of component tables."""
         c = self.consts
+        scale = (lambda w: w) if parts is None else (lambda w: [w * p for p in parts])  # noqa: E731
         depth = dr.maximum(-si.p.z, 0.0)
         if self.use_sun:
             cos_i = dr.dot(n, c.to_sun)
             lit = active & (cos_i > 0)
             lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
-            self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit,
-                      pair=pair)
+            self._add(acc, sun_table, scale(dr.select(lit, weight * cos_i, 0.0)), mat,
+                      depth * c.sun_sec + extra_path, lit, pair=pair)
         if self.use_sky:
             for _ in range(self.sky_samples):
                 omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
@@ -140,7 +148,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
                 ok = active & (cos_n > 0) & (inv_pdf > 0)
                 ok &= ~scene.ray_test(si.spawn_ray(omega), ok)
                 w = dr.select(ok, weight * c.sky_factor(omega.z) * cos_n * inv_pdf / self.sky_samples, 0.0)
-                self._add(acc, sky_table, w, mat, depth / dr.maximum(omega.z, 1e-6) + extra_path, ok, pair=pair)
+                self._add(acc, sky_table, scale(w), mat, depth / dr.maximum(omega.z, 1e-6) + extra_path, ok,
+                          pair=pair)
 
     def _light_water(self, acc, scene, sampler, x, towards, extra_path, weight, mat, active, sun_table, sky_table,
                      per_material):
@@ -151,15 +160,15 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         if self.use_sun:
             vis = active & ~scene.ray_test(mi.Ray3f(x, c.to_sun), active)
             ph = self._phase(dr.dot(c.sun_travel, towards), vis)
-            self._add(acc, sun_table, dr.select(vis, weight * ph, 0.0), mat, zx * c.sun_sec + extra_path, vis,
-                      per_material=per_material)
+            self._add(acc, sun_table, [dr.select(vis, weight * p, 0.0) for p in ph], mat, zx * c.sun_sec + extra_path,
+                      vis, per_material=per_material)
         if self.use_sky:
             omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
             ok = active & (inv_pdf > 0)
             vis = ok & ~scene.ray_test(mi.Ray3f(x, omega), ok)
             ph = self._phase(dr.dot(-omega, towards), vis)
-            w = dr.select(vis, weight * c.sky_factor(omega.z) * ph * inv_pdf, 0.0)
-            self._add(acc, sky_table, w, mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
+            w = dr.select(vis, weight * c.sky_factor(omega.z) * inv_pdf, 0.0)
+            self._add(acc, sky_table, [w * p for p in ph], mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
                       per_material=per_material)
 
     # -- the estimator -----------------------------------------------------------------------
@@ -232,7 +241,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
                 # (d) light reflected by an object and scattered once into the camera ray at x.
                 ok = ok & rr
                 inv_pdf_s = inv_pdf_s * inv_rr
-                v = -self._sample_phase(-ray.d, sampler.next_1d(ok), sampler.next_1d(ok))
+                w3, parts = self._sample_phase(-ray.d, sampler.next_1d(ok), sampler.next_1d(ok), sampler.next_1d(ok), ok)
+                v = -w3
                 si3 = scene.ray_intersect(mi.Ray3f(x, v), ok)
                 sid3 = dr.reinterpret_array(mi.UInt32, si3.shape)
                 hit3 = ok & si3.is_valid() & (si3.p.z < 0)
@@ -242,7 +252,7 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
                 n3 = dr.select(dr.dot(n3, v) > 0, -n3, n3)
                 mat3 = dr.gather(mi.UInt32, c.material_of_shape, sid3, hit3)
                 self._light_object(acc, scene, sampler, si3, n3, mat3, s + si3.t, inv_pdf_s, hit3,
-                                   self.fb_sun, self.fb_sky)
+                                   self.fb_sun, self.fb_sky, parts=parts)
 
         gt = ground_truth(ray, si, sid, hit, c)
         return mi.Spectrum(0.0), active, acc + gt

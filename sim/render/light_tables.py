@@ -6,6 +6,8 @@ For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
 ``f_sun``          (C, M, N)   sum_l W rho_m / pi E_w(l) exp(-c P): lit surface, sun
 ``f_sky``          (C, M, N)   sum_l W rho_m / pi L_sky(l) exp(-c P): lit surface, sky
 ``g_sky``          (C, N)      sum_l W L_sky(l) exp(-c P): the window seen through water
+``g_sun``          (C, N)      sum_l W E_w(l) exp(-c P): the sun disk seen through water (times
+                               1 / its solid angle in the integrator)
 ``h_sun``          (C, N)      sum_l W b(l) E_w(l) exp(-c P): sunlight scattered once
 ``h_sky``          (C, N)      sum_l W b(l) L_sky(l) exp(-c P): skylight scattered once
 ``fb_sun``         (C, M, N)   sum_l W b(l) rho_m / pi E_w(l) exp(-c P): scattered once and
@@ -49,6 +51,7 @@ class LightTables:
     ff_sky: np.ndarray
     phase_per_sr: np.ndarray       # bin averages over cos(theta) in [-1, 1], PHASE_BINS bins
     sampling_rate_per_m: float     # rate for sampling scattering distances
+    g_sun: np.ndarray | None = None
 
     @property
     def n_channels(self) -> int:
@@ -86,7 +89,7 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     rho = r.reflectance
     f_sun = path_tables.path_integrals(W, c, rho * e_w / np.pi)
     f_sky = path_tables.path_integrals(W, c, rho * l_sky / np.pi)
-    g = path_tables.path_integrals(W, c, np.stack([l_sky, b * e_w, b * l_sky]))
+    g = path_tables.path_integrals(W, c, np.stack([l_sky, b * e_w, b * l_sky, e_w]))
     fb_sun = path_tables.path_integrals(W, c, rho * (b * e_w) / np.pi)
     fb_sky = path_tables.path_integrals(W, c, rho * (b * l_sky) / np.pi)
     pairs = (rho[:, None, :] * rho[None, :, :]).reshape(-1, rho.shape[1])      # (m * M + n, l)
@@ -99,4 +102,4 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     rate = float(np.min(c[used]))
     f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
     return LightTables(f32(f_sun), f32(f_sky), f32(g[:, 0]), f32(g[:, 1]), f32(g[:, 2]), f32(fb_sun),
-                       f32(fb_sky), f32(ff_sun), f32(ff_sky), f32(phase_table(r)), rate)
+                       f32(fb_sky), f32(ff_sun), f32(ff_sky), f32(phase_table(r)), rate, g_sun=f32(g[:, 3]))

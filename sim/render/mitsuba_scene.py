@@ -168,4 +168,6 @@ def scene_constants(scene, r: ResolvedScene) -> SceneConstants:
                           origin=r.pose.origin, forward=r.pose.forward, to_sun=-illum.sun_travel_direction,
                           sun_travel=illum.sun_travel_direction, sun_sec=1.0 / np.cos(illum.sun_water_angle_rad),
                           refractive_index=illum.refractive_index,
-                          window_half_angle=illum.snell_window_half_angle_rad, surface_shape_id=boundary)
+                          window_half_angle=illum.snell_window_half_angle_rad, surface_shape_id=boundary,
+                          sun_angular_radius_deg=float(r.spec["sun"].get("angular_radius_deg", 0.0))
+                          if illum.has_sun else 0.0)

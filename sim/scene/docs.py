@@ -19,6 +19,8 @@ SHIPPED = [
     ("colorchecker.toml", "ISO 17321-1 ColorChecker on a grey backdrop, 5 m deep, 2 m away."),
     ("slanted-plane.toml", "Grey plane turned 35 deg: range changes linearly across the image."),
     ("sandy-bottom.toml", "Camera looking 30 deg down at rippled sand (the thesis's false returns)."),
+    ("snell-window.toml", "A diver looking up 60 deg at the surface: Snell's window, the refracted sun "
+     "disk and its glare over a textured reef (beer-lambert)."),
 ]
 
 
@@ -79,9 +81,10 @@ def render_markdown() -> str:
     for kind, schema in OBJECT_SCHEMAS.items():
         out += [f"### kind = \"{kind}\"", ""] + _table(schema, "") + [""]
     out += ["## Materials", "",
-            "Names accepted by `material` (spectra in `sim/scene/materials.py`, sources in its "
-            "docstring); also a number in [0, 1] (flat) or a CSV path with columns "
-            "`wavelength_nm,reflectance`.", ""]
+            "Names accepted by `material` and `material_mix`: modelled spectra in "
+            "`sim/scene/materials.py`, measured ones in `sim/data/reflectance/` (each with its "
+            "citation; `colorshift materials` lists them, docs/materials.md documents them); also "
+            "a number in [0, 1] (flat) or a CSV path with columns `wavelength_nm,reflectance`.", ""]
     out += [", ".join(f"`{m}`" for m in MATERIALS), ""]
     return "\n".join(out)
 

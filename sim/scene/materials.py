@@ -26,6 +26,11 @@ reef bottom types in E. J. Hochberg, M. J. Atkinson and S. Andrefouet, 'Spectral
 coral reef bottom-types worldwide and implications for coral reef remote sensing', Remote Sens.
 Environ. 85(2), 159-173 (2003), DOI 10.1016/S0034-4257(03)00159-7; they are not measurements.
 A number in [0, 1] is a flat reflectance; a CSV path (``wavelength_nm,reflectance``) a user one.
+
+*Measured* materials (``coral-inwater``, ``turf``, ``carbonate-sand``, ``volcanic-rock``,
+``painted-metal``, ...): :mod:`colorshift.sim.scene.material_library`, one published spectrum
+each, with its citation in the data file's header and in docs/materials.md. The modelled names
+above keep their spectra (the thesis cases and the sweeps' references use them).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ import numpy as np
 
 from colorshift.sim.camera.sensitivities import read_rgb_csv
 from colorshift.errors import InputError, check_range, suggest
+from colorshift.sim.scene import material_library
 from colorshift.sim.spectral import GRID_NM
 
 _WL = GRID_NM
@@ -89,7 +95,31 @@ COLORCHECKER_PATCHES = (
     "white 9.5 (.05 D)", "neutral 8 (.23 D)", "neutral 6.5 (.44 D)", "neutral 5 (.70 D)",
     "neutral 3.5 (1.05 D)", "black 2 (1.5 D)",
 )
-MATERIALS = tuple(_modelled()) + tuple(f"colorchecker:{p}" for p in COLORCHECKER_PATCHES)
+MATERIALS = (tuple(_modelled()) + material_library.MEASURED
+             + tuple(f"colorchecker:{p}" for p in COLORCHECKER_PATCHES))
+
+
+def describe(name: str) -> dict:
+    """What ``colorshift materials`` prints: kind, group, source and caveat of a named material."""
+    if name in material_library.BY_NAME:
+        entry = material_library.BY_NAME[name]
+        meta = material_library.table(name).meta
+        wl = material_library.table(name)["wavelength_nm"]
+        return {"name": name, "kind": "measured", "group": entry.group, "file": f"reflectance/{entry.stem}.csv",
+                "measured_nm": [float(wl[0]), float(wl[-1])], "quantity": meta.get("quantity", ""),
+                "citation": meta.get("citation", ""), "doi": meta.get("doi", ""),
+                "caveat": "; ".join(x for x in (entry.note, meta.get("caveat", "")) if x)}
+    if name in _modelled():
+        return {"name": name, "kind": "modelled", "group": "", "file": "", "measured_nm": None,
+                "quantity": "modelled reflectance (sim/scene/materials.py)",
+                "citation": "shapes after Hochberg, Atkinson & Andrefouet, Remote Sens. Environ. 85, 159-173 (2003)"
+                if name in ("sand", "coral", "algae", "rock") else "", "doi": "10.1016/S0034-4257(03)00159-7"
+                if name in ("sand", "coral", "algae", "rock") else "", "caveat": "not a measurement"}
+    if name.startswith("colorchecker:"):
+        return {"name": name, "kind": "standard", "group": "", "file": "", "measured_nm": [380.0, 780.0],
+                "quantity": "ColorChecker patch reflectance", "citation": "ISO 17321-1:2012 (colour-science)",
+                "doi": "", "caveat": ""}
+    raise InputError(f"unknown material {name!r}{suggest(name, MATERIALS)}")
 
 
 def reflectance(material) -> np.ndarray:
@@ -100,6 +130,8 @@ def reflectance(material) -> np.ndarray:
     modelled = _modelled()
     if name in modelled:
         return modelled[name]
+    if name in material_library.BY_NAME:
+        return material_library.measured_reflectance(name).copy()
     if name.startswith("colorchecker:"):
         cc = _colorchecker()
         if name in cc:
@@ -108,5 +140,5 @@ def reflectance(material) -> np.ndarray:
         wl, values = read_rgb_csv(Path(name), what="reflectance", columns=("reflectance",), lo=0.0, hi=1.0)
         return np.interp(_WL, wl, values[:, 0])  # held at the end values outside the file
     raise InputError(f"unknown material {name!r}{suggest(name, MATERIALS)}; choose one of: "
-                     + ", ".join(tuple(modelled) + ("colorchecker:<patch>",))
+                     + ", ".join(tuple(modelled) + material_library.MEASURED + ("colorchecker:<patch>",))
                      + ", a number in [0, 1], or a CSV file with columns wavelength_nm,reflectance")

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from colorshift import pinhole
+from colorshift import pinhole, seeds
 from colorshift.sim.camera.isp import ISPSettings
 from colorshift.sim.camera.response import ImageResponses, image_responses
 from colorshift.sim.camera.sensitivities import Camera, camera as camera_by_name
@@ -14,7 +14,7 @@ from colorshift.errors import InputError
 from colorshift.sim.light.illumination import Illumination, illumination
 from colorshift.sim.water.body import CUSTOM_DEFAULTS, WaterBody, water_body
 from colorshift.sim.scene import geometry
-from colorshift.sim.scene import materials
+from colorshift.sim.scene import materials, texture
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +92,24 @@ def _relative_to(base_dir: str, name):
     return name
 
 
+def _textured(parts, obj: dict, base_dir: str, *, where: str) -> list:
+    """Parts with a :class:`texture.Mix` (from ``material_mix`` or from the geometry) split into
+    one part per material; ``material_mix`` replaces ``material`` on the parts that have it."""
+    own = _relative_to(base_dir, obj["material"])
+    out = []
+    for j, part in enumerate(parts):
+        m = part.material
+        if obj.get("material_mix") and str(m) == str(own):
+            m = texture.mix({_relative_to(base_dir, n): w for n, w in obj["material_mix"].items()},
+                            patch_m=obj["patch_m"], seed=seeds.derive(obj["seed"], "part", j),
+                            where=f"{where}.material_mix")
+        if isinstance(m, texture.Mix):
+            out.extend(geometry.Part(sub, name) for sub, name, _ in texture.split(part.mesh, m))
+        else:
+            out.append(part)
+    return out
+
+
 def resolve(spec: dict) -> ResolvedScene:
     """Build water, light, camera, ISP and meshes for a spec from :func:`colorshift.sim.scene.spec.load_scene`."""
     base_dir = spec["scene"].get("base_dir") or ""
@@ -124,8 +142,9 @@ def resolve(spec: dict) -> ResolvedScene:
     spectra: list[np.ndarray] = []
     meshes: list[SceneMesh] = []
     for i, obj in enumerate(spec["objects"]):
-        for part in geometry.build({**obj, "material": _relative_to(base_dir, obj["material"])}, cam,
-                                   base_dir=base_dir or "."):
+        built = geometry.build({**obj, "material": _relative_to(base_dir, obj["material"])}, cam,
+                               base_dir=base_dir or ".")
+        for part in _textured(built, obj, base_dir, where=f"objects.{i}"):
             key = str(part.material)
             if key not in names:
                 names.append(key)

@@ -25,7 +25,7 @@ from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 @dataclass(frozen=True)
 class Key:
-    kind: str                 # float, int, bool, str, list, vec2, vec3, ev, wb, any
+    kind: str                 # float, int, bool, str, list, vec2, vec3, ev, wb, mix, any
     default: Any
     doc: str
     lo: float | None = None
@@ -77,6 +77,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                            "forward direction at yaw 0) towards +x.", -360.0, 360.0),
         "cct_k": Key("float", 5500.0, "Correlated colour temperature of the CIE daylight spectrum, K.", 4000.0, 25000.0),
         "irradiance_560_w_m2_nm": Key("float", 1.4, "Direct-normal spectral irradiance at 560 nm above water, W/m2/nm.", 0.0, 10.0),
+        "angular_radius_deg": Key("float", 0.2666, "Angular radius of the sun's disk in air, degrees (0 = a point "
+                                  "sun). beer-lambert: shadow rays go to points on the refracted disk (soft "
+                                  "shadows) and a camera ray that meets the disk sees the sun.", 0.0, 5.0),
     },
     "sky": {
         "enabled": Key("bool", True, "Diffuse sky light (through Snell's window) on or off."),
@@ -145,7 +148,12 @@ _OBJECT_COMMON = {
     "kind": Key("str", REQUIRED, "Object kind.", required=True),
     "name": Key("str", "", "Free-text name (meta.json and the object_id legend)."),
     "material": Key("any", "rock", "Material: a name from colorshift.sim.scene.materials, a number in [0, 1] or a CSV path."),
-    "seed": Key("int", 0, "Seed of the procedural geometry.", 0, 2**31 - 1),
+    "material_mix": Key("mix", None, "Spatially varying material: a table {name = weight, ...} of materials "
+                        "(as for material) and area fractions; each face takes one of them from a seeded "
+                        "multi-scale noise field, replacing material on the parts that would have it "
+                        "(docs/materials.md).", ),
+    "patch_m": Key("float", 0.3, "material_mix: typical patch size, m.", 0.001, 1000.0),
+    "seed": Key("int", 0, "Seed of the procedural geometry (and of the material_mix patches).", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),
 }
@@ -268,6 +276,13 @@ def _check_value(where: str, key: Key, value):
         elif not (isinstance(value, list) and len(value) == 3
                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e6 for v in value)):
             raise InputError(f"{where} must be 'none', 'grey-world' or three positive gains, not {value!r}")
+    elif k == "mix":
+        if not isinstance(value, dict) or not value or not all(
+                isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w) and w > 0
+                for w in value.values()):
+            raise InputError(f"{where} must be a table of material = positive weight "
+                             f"(e.g. {{coral-inwater = 0.6, turf = 0.4}}), not {value!r}")
+        value = {str(n): float(w) for n, w in value.items()}
     if key.choices is not None and value not in key.choices:
         raise InputError(f"{where} = {value!r} is not allowed{suggest(value, key.choices)}; choose one of: "
                          + ", ".join(str(c) for c in key.choices))

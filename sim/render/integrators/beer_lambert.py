@@ -7,7 +7,10 @@ reflection on an object is estimated, each with one sample per camera sample:
 =====  ======================================================================================
 (a)    sun or sky -> object -> camera: shadow ray to the refracted sun; one sky direction in
        Snell's window, drawn in proportion to T(theta) n^2 sin(theta), with its shadow ray.
-(a')   sky -> camera: a ray that leaves upwards sees the window, T n^2 L_sky.
+(a')   sky -> camera: a ray that leaves upwards sees the window, T n^2 L_sky, and, where it
+       meets the refracted sun disk (``sun.angular_radius_deg`` > 0), the sun's radiance
+       E_w / Omega_disk. Shadow rays in (a) go to a point drawn uniformly on that disk, so
+       shadows have penumbrae of the disk's size (paths (b)-(d) use the disk's centre).
 (b)    sun or sky -> water -> camera: one distance along the camera ray (truncated exponential).
 (c)    sun or sky -> water -> object -> camera: one cosine-weighted direction from the object,
        one distance along it, then sun and sky at that point.
@@ -61,8 +64,10 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.n_images = self.channel_count // 3
         for name in ("f_sun", "f_sky", "fb_sun", "fb_sky"):
             setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
-        for name in ("g_sky", "h_sun", "h_sky", "ff_sun", "ff_sky"):
-            setattr(self, name, mi.Float(np.ravel(np.moveaxis(getattr(tables, name), 0, -1))))
+        for name in ("g_sky", "g_sun", "h_sun", "h_sky", "ff_sun", "ff_sky"):
+            value = getattr(tables, name)
+            value = np.zeros_like(tables.g_sky) if value is None else value
+            setattr(self, name, mi.Float(np.ravel(np.moveaxis(value, 0, -1))))
         self.ff_nodes = tables.ff_sun.shape[-1]
         self.phase = mi.Float(tables.phase_per_sr)
         bin_width = 2.0 / PHASE_BINS
@@ -128,9 +133,10 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         c = self.consts
         depth = dr.maximum(-si.p.z, 0.0)
         if self.use_sun:
-            cos_i = dr.dot(n, c.to_sun)
+            to_sun = c.sample_sun(sampler.next_2d(active)) if c.sun_disk else c.to_sun
+            cos_i = dr.dot(n, to_sun)
             lit = active & (cos_i > 0)
-            lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
+            lit &= ~scene.ray_test(si.spawn_ray(to_sun), lit)
             self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit,
                       pair=pair)
         if self.use_sky:
@@ -154,12 +160,26 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             self._add(acc, sun_table, dr.select(vis, weight * ph, 0.0), mat, zx * c.sun_sec + extra_path, vis,
                       per_material=per_material)
         if self.use_sky:
+            # Two strategies, combined by the balance heuristic: a direction from the window
+            # (good when the phase function is broad over it) and one from the phase function
+            # (good when the scattered light leaves towards the window: looking up, the forward
+            # peak would otherwise make fireflies).
             omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
             ok = active & (inv_pdf > 0)
             vis = ok & ~scene.ray_test(mi.Ray3f(x, omega), ok)
             ph = self._phase(dr.dot(-omega, towards), vis)
-            w = dr.select(vis, weight * c.sky_factor(omega.z) * ph * inv_pdf, 0.0)
+            p_w = dr.select(inv_pdf > 0, 1.0 / dr.maximum(inv_pdf, 1e-30), 0.0)
+            w = dr.select(vis, weight * c.sky_factor(omega.z) * ph / (p_w + ph), 0.0)
             self._add(acc, sky_table, w, mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
+                      per_material=per_material)
+            d = self._sample_phase(towards, sampler.next_1d(active), sampler.next_1d(active))
+            omega2 = -d
+            g2 = c.sky_factor(omega2.z)
+            ok2 = active & (g2 > 0)
+            vis2 = ok2 & ~scene.ray_test(mi.Ray3f(x, omega2), ok2)
+            ph2 = self._phase(dr.dot(d, towards), vis2)
+            w2 = dr.select(vis2, weight * g2 * ph2 / (c.window_pdf(omega2) + ph2), 0.0)
+            self._add(acc, sky_table, w2, mat, zx / dr.maximum(omega2.z, 1e-6) + extra_path, vis2,
                       per_material=per_material)
 
     # -- the estimator -----------------------------------------------------------------------
@@ -186,6 +206,10 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         if self.use_sky:
             self._add(acc, self.g_sky, dr.select(up, c.sky_factor(ray.d.z), 0.0), mat, s_surface, up,
                       per_material=False)
+        if self.use_sun and c.sun_disk:
+            # (a'') the refracted sun disk itself, radiance E_w / (its solid angle).
+            w_sun = dr.select(up, c.sun_disk_weight(ray.d), 0.0)
+            self._add(acc, self.g_sun, w_sun, mat, s_surface, up & (w_sun > 0), per_material=False)
 
         # One cosine-weighted direction from the object the camera sees, shared by (c) and (e).
         need_w = self.interreflection or (self.scatters and self.object_scattering > 0)

@@ -21,13 +21,43 @@ GROUND_TRUTH = ("range", "z", "depth", "sun_path", "path", "normal.X", "normal.Y
 SAMPLE_CHANNELS = ("object_id_sq",)
 
 WINDOW_BINS = 512
+#: The sun's mean apparent angular radius, degrees (959.63 arcsec at 1 au; IAU nominal solar
+#: radius 695 700 km, Prsa et al., Astron. J. 152, 41 (2016), DOI 10.3847/0004-6256/152/2/41).
+SUN_ANGULAR_RADIUS_DEG = 0.2666
+
+
+def refracted_sun_disk(*, to_sun, half_angle_air_rad: float, refractive_index: float):
+    """The sun's disk as seen under a flat surface: an ellipse about the refracted direction.
+
+    Snell's law n sin(theta_w) = sin(theta_a) compresses the disk radially by
+    d theta_w / d theta_a = cos(theta_a) / (n cos(theta_w)) and azimuthally by 1 / n (the arc
+    sin(theta) d phi scales with sin(theta_w) / sin(theta_a)). Returns ``(e_r, e_phi, a_r, a_phi,
+    solid_angle_sr)``: unit vectors along increasing zenith angle and along azimuth, the two
+    semi-axes (rad) and the disk's solid angle pi a_r a_phi (small-angle; at 0.27 deg the error is
+    < 1e-5). ``to_sun`` is the unit direction towards the refracted sun (z up).
+    """
+    s0 = np.asarray(to_sun, dtype=float)
+    s0 = s0 / np.linalg.norm(s0)
+    n = float(refractive_index)
+    cos_w = float(np.clip(s0[2], -1.0, 1.0))
+    sin_w = float(np.sqrt(max(0.0, 1.0 - cos_w * cos_w)))
+    sin_a = min(1.0, n * sin_w)
+    cos_a = float(np.sqrt(max(0.0, 1.0 - sin_a * sin_a)))
+    h = (s0 - cos_w * np.array([0.0, 0.0, 1.0])) / sin_w if sin_w > 1e-9 else np.array([1.0, 0.0, 0.0])
+    h = h / np.linalg.norm(h)
+    e_r = cos_w * h - sin_w * np.array([0.0, 0.0, 1.0])
+    e_phi = np.cross(s0, e_r)
+    a_r = half_angle_air_rad * cos_a / (n * max(cos_w, 1e-9))
+    a_phi = half_angle_air_rad / n
+    return e_r, e_phi, a_r, a_phi, float(np.pi * a_r * a_phi)
 
 
 class SceneConstants:
     """Dr.Jit copies of what an integrator needs to know about the scene."""
 
     def __init__(self, *, shape_ids, material_of_shape, object_of_shape, origin, forward, to_sun, sun_travel,
-                 sun_sec, refractive_index, window_half_angle, surface_shape_id=None):
+                 sun_sec, refractive_index, window_half_angle, surface_shape_id=None,
+                 sun_angular_radius_deg: float = 0.0):
         size = int(max(shape_ids) + 1) if len(shape_ids) else 1
         mat = np.zeros(size, np.uint32)
         obj = np.zeros(size, np.uint32)
@@ -45,6 +75,14 @@ class SceneConstants:
         self.sun_sec = float(sun_sec)
         self.n = float(refractive_index)
         self.window_half_angle = float(window_half_angle)
+        # The sun's disk (0 = a point sun): jittered shadow rays and the disk seen in the window.
+        self.sun_disk = float(sun_angular_radius_deg) > 0
+        e_r, e_phi, a_r, a_phi, omega = refracted_sun_disk(
+            to_sun=to_sun, half_angle_air_rad=np.radians(float(sun_angular_radius_deg)), refractive_index=self.n)
+        self.sun_e_r = mi.Vector3f(*[float(x) for x in e_r])
+        self.sun_e_phi = mi.Vector3f(*[float(x) for x in e_phi])
+        self.sun_a_r, self.sun_a_phi = float(a_r), float(a_phi)
+        self.sun_disk_solid_angle_sr = float(omega)
         # Snell's window, sampled in theta with probability proportional to g(theta) sin(theta).
         edges = np.linspace(0.0, self.window_half_angle, WINDOW_BINS + 1)
         fine = np.linspace(0.0, self.window_half_angle, WINDOW_BINS * 16 + 1)
@@ -70,6 +108,38 @@ class SceneConstants:
         rp = dr.square((cos_w - n * cos_a) / (cos_w + n * cos_a))
         t = 1.0 - 0.5 * (rs + rp)
         return dr.select(inside, t * n * n, 0.0)
+
+    def sample_sun(self, u):
+        """A direction towards a point drawn uniformly on the refracted sun disk (u: Point2f);
+        the point sun's direction where the disk has no size. Shadow rays along it make soft
+        shadows (penumbrae of the disk's angular size)."""
+        if not self.sun_disk:
+            return self.to_sun
+        r = dr.sqrt(u.x)
+        phi = 2 * dr.pi * u.y
+        d = (self.to_sun + (r * dr.cos(phi) * self.sun_a_r) * self.sun_e_r
+             + (r * dr.sin(phi) * self.sun_a_phi) * self.sun_e_phi)
+        return dr.normalize(d)
+
+    def sun_disk_weight(self, direction):
+        """1 / (disk solid angle) where ``direction`` (unit, pointing away from the viewer) lies in
+        the refracted sun disk, else 0: the sun's radiance is E_w times this."""
+        if not self.sun_disk:
+            return mi.Float(0.0)
+        x = dr.dot(direction, self.sun_e_r) / self.sun_a_r
+        y = dr.dot(direction, self.sun_e_phi) / self.sun_a_phi
+        inside = (dr.dot(direction, self.to_sun) > 0) & (x * x + y * y <= 1.0)
+        return dr.select(inside, 1.0 / self.sun_disk_solid_angle_sr, 0.0)
+
+    def window_pdf(self, omega):
+        """The density (per steradian) with which :meth:`sample_window` draws ``omega`` (unit,
+        z up); 0 outside the window. For multiple importance sampling against another strategy."""
+        theta = dr.acos(dr.clip(omega.z, -1.0, 1.0))
+        inside = (omega.z > 0) & (theta < self.window_half_angle)
+        index = dr.minimum(mi.UInt32(dr.floor(theta / self.window_bin_width)), WINDOW_BINS - 1)
+        pmf = self.window.eval_pmf_normalized(index, inside)
+        pdf = pmf / self.window_bin_width / (2 * dr.pi * dr.maximum(dr.sin(theta), 1e-7))
+        return dr.select(inside, pdf, 0.0)
 
     def sample_window(self, u1, u2):
         """A direction in Snell's window (z up) and 1 / pdf (per steradian)."""

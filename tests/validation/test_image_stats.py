@@ -1,0 +1,43 @@
+"""The power-spectrum statistic on synthetic images of known slope (issue 16)."""
+
+import numpy as np
+import pytest
+
+from colorshift.errors import InputError
+from colorshift.validation import image_stats as S
+
+# Over 20 seeds at 256 x 256 the estimate has a standard deviation of 0.09 and a bias of -0.04
+# (Hann window, ring averaging); one image is held to 0.3 (3 sigma + bias).
+TOLERANCE = 0.3
+
+
+@pytest.mark.parametrize("alpha", [1.0, 2.0, 3.0])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_known_alpha_is_recovered(alpha, seed):
+    img = S.power_law_noise(alpha=alpha, shape=(256, 256), seed=seed)
+    assert abs(S.spectral_slope(img) - alpha) < TOLERANCE
+
+
+def test_mean_over_seeds_is_unbiased_to_a_stated_error():
+    """Z-test of the mean of 12 estimates at alpha = 2 (sigma from their own spread)."""
+    v = np.array([S.spectral_slope(S.power_law_noise(alpha=2.0, shape=(128, 192), seed=s)) for s in range(12)])
+    assert abs(v.mean() - 2.0) < 4 * v.std(ddof=1) / np.sqrt(len(v)) + 0.05
+
+
+def test_white_noise_is_the_negative_control():
+    rng = np.random.default_rng(5)
+    a = S.spectral_slope(rng.normal(size=(256, 256)))
+    assert abs(a) < TOLERANCE
+    assert not 1.8 <= a <= 2.4
+
+
+def test_rgb_and_bad_input():
+    img = S.power_law_noise(alpha=2.0, shape=(128, 128), seed=3)
+    rgb = np.stack([img, img, img], -1)
+    assert S.spectral_slope(rgb) == pytest.approx(S.spectral_slope(img))
+    with pytest.raises(InputError, match="flat"):
+        S.spectral_slope(np.ones((64, 64)))
+    with pytest.raises(InputError, match="32 x 32"):
+        S.spectral_slope(np.ones((16, 64)))
+    with pytest.raises(InputError, match="NaN"):
+        S.spectral_slope(np.full((64, 64), np.nan))

@@ -1,0 +1,141 @@
+"""Natural image statistics: the power spectrum of a render's luminance and its slope alpha.
+
+Natural scenes have a radially averaged power spectrum P(f) close to 1/f^alpha with alpha near
+2 (D. J. Field, 'Relations between the statistics of natural images and the response properties
+of cortical cells', J. Opt. Soc. Am. A 4(12), 2379-2394 (1987), DOI 10.1364/JOSAA.4.002379;
+A. van der Schaaf and J. H. van Hateren, 'Modelling the power spectra of natural images:
+statistics and information', Vision Res. 36(17), 2759-2770 (1996), DOI
+10.1016/0042-6989(96)00002-8, alpha = 1.88 +- 0.43 over 276 images). Smooth renders fall
+faster (alpha > 2.4 or so); white noise gives 0.
+
+Method (:func:`spectral_slope`): luminance Y = 0.2126 R + 0.7152 G + 0.0722 B of a linear image,
+mean removed, multiplied by a 2-D Hann window (edges would otherwise add a 1/f^2 cross), FFT,
+|F|^2 averaged in log-spaced rings of radial frequency (cycles per pixel), and a least-squares
+line through log P vs log f over the *middle octaves*: from :data:`LOW_CYCLES` cycles per image
+(of the shorter side) up to :data:`HIGH_CPP` cycles per pixel (above it, anti-aliasing, the
+pixel filter and Monte-Carlo noise shape the spectrum). alpha is minus that line's slope.
+``python -m colorshift.validation.image_stats IMAGE_OR_RENDER_DIR ...`` prints alpha per image.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from colorshift.errors import InputError
+
+#: Lower end of the fit: this many cycles over the image's shorter side.
+LOW_CYCLES = 4.0
+#: Upper end of the fit, cycles per pixel (a period of 4 pixels).
+HIGH_CPP = 0.25
+_RINGS = 24
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    frequency_cpp: np.ndarray   # ring centres, cycles per pixel
+    power: np.ndarray           # mean |F|^2 in each ring (arbitrary units)
+    alpha: float                # -slope of log P vs log f over [f_lo, f_hi]
+    f_lo_cpp: float
+    f_hi_cpp: float
+
+
+def luminance(rgb) -> np.ndarray:
+    """Rec. 709 luminance of a linear H x W x 3 image (or the image itself when H x W)."""
+    a = np.asarray(rgb, dtype=np.float64)
+    if a.ndim == 2:
+        return a
+    if a.ndim != 3 or a.shape[2] < 3:
+        raise InputError(f"image statistics take an H x W or H x W x 3 image, not shape {a.shape}")
+    return 0.2126 * a[..., 0] + 0.7152 * a[..., 1] + 0.0722 * a[..., 2]
+
+
+def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = HIGH_CPP) -> Spectrum:
+    """Radially averaged power spectrum of the luminance and its fitted slope (module docstring)."""
+    y = luminance(image)
+    h, w = y.shape
+    if min(h, w) < 32:
+        raise InputError(f"image statistics need at least 32 x 32 pixels, not {w} x {h}")
+    if not np.all(np.isfinite(y)):
+        raise InputError("the image has NaN or infinite values")
+    y = (y - y.mean()) * np.outer(np.hanning(h), np.hanning(w))
+    p = np.abs(np.fft.fft2(y)) ** 2
+    fy = np.fft.fftfreq(h)[:, None]
+    fx = np.fft.fftfreq(w)[None, :]
+    f = np.sqrt(fx**2 + fy**2)
+    f_lo, f_hi = low_cycles / min(h, w), float(high_cpp)
+    if not f_lo < f_hi:
+        raise InputError(f"the fit range {f_lo:g}-{f_hi:g} cycles/pixel is empty for a {w} x {h} image")
+    edges = np.geomspace(f_lo, f_hi, _RINGS + 1)
+    ring = np.digitize(f.ravel(), edges) - 1
+    ok = (ring >= 0) & (ring < _RINGS)
+    counts = np.bincount(ring[ok], minlength=_RINGS)
+    sums = np.bincount(ring[ok], weights=p.ravel()[ok], minlength=_RINGS)
+    keep = counts > 0
+    centres = np.sqrt(edges[1:] * edges[:-1])[keep]
+    power = sums[keep] / counts[keep]
+    if keep.sum() < 4 or np.any(power <= 0):
+        raise InputError("the image is flat: its luminance has no power to fit a slope to")
+    slope = np.polyfit(np.log(centres), np.log(power), 1)[0]
+    return Spectrum(centres, power, float(-slope), f_lo, f_hi)
+
+
+def spectral_slope(image, **kw) -> float:
+    """alpha of :func:`power_spectrum`."""
+    return power_spectrum(image, **kw).alpha
+
+
+def power_law_noise(*, alpha: float, shape=(256, 256), seed: int = 0) -> np.ndarray:
+    """A Gaussian random image whose power spectrum is exactly proportional to f^-alpha in
+    expectation (random phases, Rayleigh amplitudes): the synthetic test image."""
+    from colorshift import seeds
+
+    rng = seeds.rng(seed, "power_law_noise")
+    h, w = shape
+    f = np.sqrt(np.fft.fftfreq(h)[:, None] ** 2 + np.fft.rfftfreq(w)[None, :] ** 2)
+    f[0, 0] = 1.0
+    amp = f ** (-alpha / 2.0)
+    amp[0, 0] = 0.0
+    spec = amp * (rng.normal(size=f.shape) + 1j * rng.normal(size=f.shape))
+    return np.fft.irfft2(spec, s=shape)
+
+
+def read_linear(path: str | Path) -> np.ndarray:
+    """A linear image: an EXR's RGB (a render's ``unfiltered.exr``), or a PNG decoded from sRGB."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "unfiltered.exr"
+    if not path.exists():
+        raise InputError(f"no image at {path}")
+    if path.suffix.lower() == ".exr":
+        import OpenEXR
+
+        with OpenEXR.File(str(path)) as f:
+            ch = f.channels()
+            if "RGB" in ch:
+                return np.asarray(ch["RGB"].pixels, dtype=np.float64)
+            return np.stack([np.asarray(ch[c].pixels, dtype=np.float64) for c in ("R", "G", "B")], -1)
+    from PIL import Image
+
+    from colorshift.sim.camera.isp import srgb_decode
+
+    return srgb_decode(np.asarray(Image.open(path).convert("RGB"), dtype=np.float64) / 255.0)
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m colorshift.validation.image_stats",
+                                 description="Print the power-spectrum slope alpha of images or render folders.")
+    ap.add_argument("paths", nargs="+")
+    args = ap.parse_args(argv)
+    print(f"{'alpha':>6}  image (fit {LOW_CYCLES:g} cycles/image to {HIGH_CPP:g} cycles/pixel)")
+    for p in args.paths:
+        print(f"{spectral_slope(read_linear(p)):6.2f}  {p}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

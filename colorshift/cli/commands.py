@@ -6,9 +6,10 @@ from colorshift.cli.demo import demo
 from colorshift.cli.doctor import doctor
 from colorshift.cli.estimate import estimate
 from colorshift.cli.evaluate import evaluate
+from colorshift.cli.gallery import gallery
 from colorshift.cli.materials import materials
 from colorshift.cli.optics import optics
 from colorshift.cli.render import render
 from colorshift.cli.validate import validate
 
-COMMANDS = [optics, materials, render, estimate, validate, evaluate, demo, dataset, bench, doctor]
+COMMANDS = [optics, materials, render, estimate, validate, evaluate, demo, gallery, dataset, bench, doctor]

@@ -1,0 +1,123 @@
+"""The README's gallery: one render per scene family (unfiltered and filtered) plus the
+looking-up scene, as small PNGs, with the power-spectrum slope alpha of each.
+
+``colorshift gallery --out docs/gallery`` (or ``python -m colorshift.validation.gallery``)
+renders every scene of :func:`gallery_scenes` at ``--width`` x ``--height`` (default 480 x 270)
+and ``--spp`` (default 32) with PNG output, copies ``unfiltered.png`` and ``filtered.png`` to
+``OUT/<name>-unfiltered.png`` / ``OUT/<name>-filtered.png``, and writes ``OUT/gallery.json``
+(scene, size, spp, render seconds, alpha of the linear unfiltered image from
+:mod:`colorshift.validation.image_stats`). The renders themselves go to ``OUT/renders/<name>``
+unless ``--keep-renders`` is off (the default removes them).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+
+from colorshift.errors import InputError
+
+import colorshift.scenes
+
+SCENES_DIR = Path(colorshift.scenes.__file__).resolve().parent
+ROOT = SCENES_DIR.parent
+
+#: Scenes always in the gallery: (name, path relative to scenes/). Scene families found in
+#: ``scenes/families/*.toml`` are added after these.
+FIXED = (
+    ("thesis-case-1", "thesis/depth-8.3m_range-2.0m.toml"),
+    ("sandy-bottom", "sandy-bottom.toml"),
+    ("snell-window", "snell-window.toml"),
+)
+
+
+def gallery_scenes() -> list[tuple[str, Path]]:
+    """(name, scene file) of every gallery image, fixed scenes first, then the families."""
+    out = [(n, SCENES_DIR / p) for n, p in FIXED if (SCENES_DIR / p).exists()]
+    fam = SCENES_DIR / "families"
+    if fam.is_dir():
+        out += [(p.stem, p) for p in sorted(fam.glob("*.toml"))]
+    return out
+
+
+def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, spp: int,
+               overrides=()) -> dict:
+    """Render ``scene`` into ``out/renders/name``; copy its PNGs to ``out``; return its row."""
+    from colorshift.sim.render.output import write_render
+    from colorshift.sim.render.render import render as run
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.scene.spec import load_scene
+    from colorshift.validation import image_stats
+
+    sets = [f"camera.width={width}", f"camera.height={height}", f"render.spp={spp}",
+            "isp.jpeg_quality=0", *overrides]
+    spec = load_scene(scene, sets)
+    t0 = time.perf_counter()
+    result = run(resolve(spec), progress=False)
+    seconds = time.perf_counter() - t0
+    rdir = out / "renders" / name
+    write_render(result, rdir, overwrite=True)
+    from colorshift.files import atomic_write_bytes
+
+    for kind in ("unfiltered", "filtered"):
+        atomic_write_bytes(out / f"{name}-{kind}.png", (rdir / f"{kind}.png").read_bytes())
+    alpha = image_stats.spectral_slope(image_stats.read_linear(rdir / "unfiltered.exr"))
+    rel = scene.resolve()
+    try:
+        rel = rel.relative_to(ROOT)
+    except ValueError:
+        pass
+    return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
+            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(alpha, 3)}
+
+
+def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
+                 echo=print) -> list[dict]:
+    out = Path(out)
+    scenes = gallery_scenes()
+    if only:
+        names = {n for n, _ in scenes}
+        unknown = [o for o in only if o not in names]
+        if unknown:
+            from colorshift.errors import suggest
+
+            raise InputError(f"no gallery scene {unknown[0]!r}{suggest(unknown[0], sorted(names))}; "
+                             f"choose from: {', '.join(sorted(names))}")
+        scenes = [(n, p) for n, p in scenes if n in only]
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    echo(f"{'scene':<24} {'alpha':>6} {'render_s':>9}")
+    for name, path in scenes:
+        row = render_one(name, path, out, width=width, height=height, spp=spp)
+        rows.append(row)
+        echo(f"{name:<24} {row['alpha']:>6.2f} {row['render_s']:>9.1f}")
+    if not keep_renders:
+        shutil.rmtree(out / "renders", ignore_errors=True)
+    from colorshift.files import atomic_write_text
+
+    old = []
+    index = out / "gallery.json"
+    if index.exists() and only:
+        old = [r for r in json.loads(index.read_text()) if r["name"] not in only]
+    atomic_write_text(index, json.dumps(old + rows, indent=2) + "\n")
+    return rows
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m colorshift.validation.gallery", description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default="docs/gallery")
+    ap.add_argument("--width", type=int, default=480)
+    ap.add_argument("--height", type=int, default=270)
+    ap.add_argument("--spp", type=int, default=32)
+    ap.add_argument("--only", action="append", default=[])
+    a = ap.parse_args(argv)
+    make_gallery(a.out, width=a.width, height=a.height, spp=a.spp, only=a.only)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -16,7 +16,7 @@ import click
 from colorshift.errors import InputError
 
 BENCHES = {"render": "benchmarks.bench_render", "estimators": "benchmarks.bench_estimators",
-           "dataset": "benchmarks.bench_dataset"}
+           "dataset": "benchmarks.bench_dataset", "scenes": "benchmarks.bench_scenes"}
 
 
 @click.command()
@@ -28,7 +28,8 @@ BENCHES = {"render": "benchmarks.bench_render", "estimators": "benchmarks.bench_
 def bench(only, out_dir, quick):
     """Run the benchmarks: render (beer-lambert vs volpathmis MSE at equal time, a 1920x1080
     pair), estimators (1920x1080 pair per method against a loop port and a memory-bandwidth
-    floor), dataset (samples per minute with 1 and 2 workers). Each prints a table with the
+    floor), dataset (samples per minute with 1 and 2 workers), scenes (the thesis case's render
+    cost and power-spectrum slope, before issue 16 vs now, 960x540 32 spp). Each prints a table with the
     baseline measured in the same run."""
     checkout = benchmarks_checkout()
     if str(checkout) not in sys.path:

@@ -217,3 +217,16 @@ def test_disk_weight_integrates_to_one_and_samples_fall_in_the_disk(zenith_deg):
 def test_a_point_sun_has_no_disk():
     c = _disk_consts(30.0, 0.0)
     assert not c.sun_disk
+
+
+@pytest.mark.slow
+def test_a_mixed_wall_renders_with_a_per_face_material_map():
+    from colorshift.sim.render.render import render
+
+    spec = _mixed_scene(patch_m=0.3)
+    spec["render"]["spp"] = 2
+    res = render(resolve(spec), progress=False)
+    valid = res.ground_truth["valid"] > 0
+    mats = set(np.unique(res.ground_truth["material"][valid]).tolist())
+    assert {0.0, 1.0} <= mats                       # both materials seen on the one wall
+    assert set(np.unique(res.ground_truth["object_id"][valid]).tolist()) == {1.0}

@@ -7,7 +7,12 @@ A test checks that the committed file equals this output, so documentation and c
 from __future__ import annotations
 
 from colorshift.sim.scene.materials import MATERIALS
+from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Key
+
+REEF_NOTE = ("A reef generator (`sim/scene/shapes/`): deterministic by `seed`, at most `max_faces` triangles, "
+             "a closed (watertight) mesh" + " unless it is `ripples` (an open height field); solids grow along +z "
+             "from `base_m` unless tilted.")
 
 SHIPPED = [
     ("smoke.toml", "64 x 36, 8 spp: a wall and a ColorChecker; renders in about a second (tests)."),
@@ -19,6 +24,11 @@ SHIPPED = [
     ("colorchecker.toml", "ISO 17321-1 ColorChecker on a grey backdrop, 5 m deep, 2 m away."),
     ("slanted-plane.toml", "Grey plane turned 35 deg: range changes linearly across the image."),
     ("sandy-bottom.toml", "Camera looking 30 deg down at rippled sand (the thesis's false returns)."),
+    ("families/reef-wall.toml", "Scene family: reef wall with coral heads, plate, encrusting and branching coral, "
+     "rubble and rippled sand."),
+    ("families/sloping-reef.toml", "Scene family: corals, table coral, rocks and rubble on a 15 deg sand slope."),
+    ("families/sand-rocks.toml", "Scene family: rippled sand with fractal rocks and rubble."),
+    ("families/open-water.toml", "Scene family: ColorChecker, coral head, branching coral and rock in mid-water."),
 ]
 
 
@@ -77,7 +87,10 @@ def render_markdown() -> str:
             "Each `[[objects]]` table is one object; `kind` selects the keys it takes. Every kind "
             "takes these:", ""] + _table(_OBJECT_COMMON, "") + [""]
     for kind, schema in OBJECT_SCHEMAS.items():
-        out += [f"### kind = \"{kind}\"", ""] + _table(schema, "") + [""]
+        out += [f"### kind = \"{kind}\"", ""]
+        if kind in SHAPE_SCHEMAS:
+            out += [REEF_NOTE, ""]
+        out += _table(schema, "") + [""]
     out += ["## Materials", "",
             "Names accepted by `material` (spectra in `sim/scene/materials.py`, sources in its "
             "docstring); also a number in [0, 1] (flat) or a CSV path with columns "

@@ -67,6 +67,12 @@ def wall(obj: dict, camera: dict, rng) -> list[Part]:
         y = dist - _fourier_noise(rng, X, Z, amplitude=obj["relief_m"]) if obj["relief_m"] > 0 else np.full_like(X, dist)
         for zc in centres:
             y = y - obj["ridge_height_m"] * np.exp(-0.5 * ((Z - zc) / obj["ridge_width_m"]) ** 2)
+        if obj.get("fine_relief_m", 0.0) > 0:    # drawn after the smooth relief: old walls keep their shape
+            from colorshift.sim.scene.shapes.base import fractal_noise_2d
+
+            fine = np.random.Generator(np.random.PCG64(rng.integers(2**63)))
+            y = y - obj["fine_relief_m"] * fractal_noise_2d(fine, X, Z, wavelength_m=obj["fine_wavelength_m"],
+                                                             octaves=obj["fine_octaves"], gain=0.5)
         return np.stack([X, y, Z], -1)
 
     return [Part(_face(_grid_mesh(xs, zs, point), np.array([0.0, -1.0, 0.0])), obj["material"])]
@@ -195,17 +201,37 @@ def user_mesh(obj: dict, camera: dict, rng, *, base_dir: str = ".") -> list[Part
     return [Part(m, obj["material"])]
 
 
+def reef(obj: dict, camera: dict, rng) -> list[Part]:
+    """A kind of :mod:`colorshift.sim.scene.shapes` (reef corals, rock, rubble, ripples)."""
+    from colorshift.sim.scene.shapes import build_mesh
+
+    return [Part(build_mesh(obj, rng), obj["material"])]
+
+
 BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sphere": sphere, "sand": sand, "line": line,
             "colorchecker": colorchecker, "plane": plane}
 
 
 def build(obj: dict, camera: dict, *, base_dir: str = ".") -> list[Part]:
     """Meshes of one ``[[objects]]`` entry (already checked by :mod:`colorshift.sim.scene.spec`)."""
+    from colorshift.sim.scene.shapes import SCHEMAS
+
     rng = np.random.Generator(np.random.PCG64(obj["seed"]))
+    anchor = obj.get("anchor_m")
+    shift = np.zeros(3)
+    if anchor is not None:
+        # Built for the camera the object was written for, then moved with the actual one.
+        shift = np.array([0.0, camera["range_m"] - anchor[0], -(camera["depth_m"] - anchor[1])])
+        camera = {**camera, "range_m": float(anchor[0]), "depth_m": float(anchor[1])}
     if obj["kind"] == "mesh":
         parts = user_mesh(obj, camera, rng, base_dir=base_dir)
+    elif obj["kind"] in SCHEMAS:
+        parts = reef(obj, camera, rng)
     else:
         parts = BUILDERS[obj["kind"]](obj, camera, rng)
+    if anchor is not None:
+        parts = [Part(trimesh.Trimesh(np.asarray(p.mesh.vertices) + shift, np.asarray(p.mesh.faces), process=False),
+                      p.material) for p in parts]
     for p in parts:
         if not np.all(np.isfinite(p.mesh.vertices)):
             raise InputError(f"{obj['kind']}: geometry has non-finite vertices")

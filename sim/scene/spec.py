@@ -14,27 +14,16 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from colorshift.errors import InputError, suggest
 from colorshift.limits import CAMERA_DEPTH_M, POINT_DEPTH_M, RANGE_M, SIZE_M
+from colorshift.sim.scene.keys import REQUIRED, Key  # noqa: F401 (re-exported: docs, datasets)
+from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 
-@dataclass(frozen=True)
-class Key:
-    kind: str                 # float, int, bool, str, list, vec2, vec3, ev, wb, any
-    default: Any
-    doc: str
-    lo: float | None = None
-    hi: float | None = None
-    choices: tuple | None = None
-    required: bool = False
-
-
-REQUIRED = object()
 #: render.integrator: the Monte-Carlo integrators, then the closed-form one.
 INTEGRATORS = ("beer-lambert", "volpath", "volpathmis", "analytic")
 
@@ -148,6 +137,10 @@ _OBJECT_COMMON = {
     "seed": Key("int", 0, "Seed of the procedural geometry.", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),
+    "anchor_m": Key("vec2", None, "[range, depth] of the camera this object's positions were written for: when "
+                    "camera.range_m / camera.depth_m differ (a sweep, --set), the object moves with the camera "
+                    "(forward by the range difference, down by the depth difference). Default: positions are "
+                    "absolute."),
 }
 
 OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
@@ -161,6 +154,9 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "ridge_height_m": Key("float", 0.08, "How far a ridge stands out towards the camera, m.", 0.0, 10.0),
         "ridge_width_m": Key("float", 0.06, "Ridge width (Gaussian sigma), m.", 0.001, 10.0),
         "cell_m": Key("float", 0.05, "Mesh cell size, m.", 0.001, 10.0),
+        "fine_relief_m": Key("float", 0.0, "RMS of a multi-octave (fractal) relief on top, m (0: none).", 0.0, 10.0),
+        "fine_wavelength_m": Key("float", 0.8, "Longest wavelength of the fractal relief, m.", 0.01, 100.0),
+        "fine_octaves": Key("int", 4, "Octaves of the fractal relief (each half the wavelength and amplitude).", 1, 8),
     },
     "coral": {
         "center_m": Key("vec2", REQUIRED, "Horizontal position [x, y] of the centre, m (y forward from the camera).", required=True),
@@ -214,6 +210,7 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "rotation_deg": Key("vec3", [0.0, 0.0, 0.0], "Rotations about x, y, z (applied in that order), degrees."),
     },
 }
+OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 
 

@@ -12,7 +12,8 @@ from colorshift.sim.scene.resolve import resolve
 from colorshift.sim.scene.spec import apply_override, check_scene_dict, load_scene, parse_override
 
 ROOT = Path(__file__).resolve().parents[2]
-SHIPPED = sorted((ROOT / "scenes").glob("*.toml")) + sorted((ROOT / "scenes" / "thesis").glob("*.toml"))
+SHIPPED = (sorted((ROOT / "scenes").glob("*.toml")) + sorted((ROOT / "scenes" / "thesis").glob("*.toml"))
+           + sorted((ROOT / "scenes" / "families").glob("*.toml")))
 
 
 def _minimal(**camera):
@@ -40,7 +41,12 @@ def test_thesis_cases_are_the_five_of_the_thesis():
         assert s["water"]["temperature_c"] == 27.55 and s["water"]["salinity_psu"] == 34.60
         assert s["camera"]["filters"] == ["flip4-dive", "flip4-deep"]
         kinds = {o["kind"] for o in s["objects"]}
-        assert {"wall", "coral", "line", "sand"} <= kinds
+        # The reef of issue 16: coral heads, plate, encrusting and branching coral, rock, rubble,
+        # rippled sand, the raised ridges of the wall and the red measuring line.
+        assert {"wall", "massive-coral", "plate-coral", "encrusting-coral", "branching-coral", "fractal-rock",
+                "rubble", "ripples", "line"} <= kinds
+        wall = next(o for o in s["objects"] if o["kind"] == "wall")
+        assert wall["ridges"] > 0 and wall["fine_relief_m"] > 0
 
 
 def test_defaults_are_filled_and_overrides_apply():

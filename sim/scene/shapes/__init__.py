@@ -1,0 +1,141 @@
+"""Procedural, seeded reef geometry: the object kinds of :data:`SCHEMAS` (keys in scenes/README.md).
+
+=================== ==========================================================================
+kind                what (module)
+=================== ==========================================================================
+massive-coral       knobby dome with fractal relief, flat foot (:mod:`.coral`)
+branching-coral     recursive tapered branches, each a closed tube (:mod:`.coral`)
+plate-coral         thin cupped plate with a wavy rim on a stalk (table coral) (:mod:`.coral`)
+encrusting-coral    thin lumpy crust on a flat host (:mod:`.coral`)
+fractal-rock        rock with multi-octave relief, partly buried (:mod:`.terrain`)
+rubble              many small fractal rocks scattered without overlap (:mod:`.terrain`)
+ripples             sand ripples on fractal relief, a height field (:mod:`.terrain`)
+=================== ==========================================================================
+
+Every kind is deterministic by ``seed`` (the same seed gives the same vertices, bit for bit), its
+face count is at most ``max_faces`` (the detail key: the generator picks the finest mesh that
+fits, or refuses a budget too small for it), and every solid is a closed (watertight) mesh
+(:mod:`colorshift.sim.scene.shapes.base`); ``ripples`` is an open height field. Solids are built
+growing along +z from their base and placed by ``base_m``, ``tilt_deg`` and ``yaw_deg``.
+"""
+
+from __future__ import annotations
+
+from colorshift.limits import POINT_DEPTH_M
+from colorshift.sim.scene.keys import REQUIRED, Key
+from colorshift.sim.scene.shapes import coral, terrain
+from colorshift.sim.scene.shapes.base import place
+
+MAX_FACES = 4_000_000
+
+
+def _faces(default: int) -> Key:
+    return Key("int", default, "Detail: the most triangles the mesh may have (the generator uses the finest "
+               "mesh that fits).", 20, MAX_FACES)
+
+
+_PLACED = {
+    "base_m": Key("vec3", REQUIRED, "Where the base centre sits: [x, y, depth], m.", required=True),
+    "tilt_deg": Key("float", 0.0, "Growth direction: 0 grows upwards (on a sea bed), 90 towards the camera "
+                    "(out of a wall that faces it), degrees.", -180.0, 180.0),
+    "yaw_deg": Key("float", 0.0, "Rotation about the vertical, degrees.", -360.0, 360.0),
+}
+_OCTAVES = Key("int", 4, "Octaves of the fractal relief (each half the wavelength and amplitude of the last).", 1, 8)
+
+SCHEMAS: dict[str, dict[str, Key]] = {
+    "massive-coral": {
+        **_PLACED,
+        "radius_m": Key("float", 0.3, "Mean radius of the dome, m.", 0.01, 20.0),
+        "height_ratio": Key("float", 0.8, "Height / width of the dome.", 0.1, 2.0),
+        "knobs": Key("int", 40, "Number of knobs on the surface.", 0, 2000),
+        "knob_height": Key("float", 0.08, "Knob height relative to the radius.", 0.0, 0.5),
+        "knob_width": Key("float", 0.15, "Knob width (angular, radians).", 0.02, 1.0),
+        "roughness": Key("float", 0.03, "RMS fractal relief relative to the radius.", 0.0, 0.3),
+        "octaves": _OCTAVES,
+        "max_faces": _faces(20480),
+    },
+    "branching-coral": {
+        **_PLACED,
+        "height_m": Key("float", 0.35, "Approximate height of the colony, m.", 0.02, 10.0),
+        "branch_radius_m": Key("float", 0.02, "Radius of the trunk at its base, m.", 0.001, 1.0),
+        "levels": Key("int", 4, "Levels of branching (1: a single branch).", 1, 6),
+        "children": Key("int", 2, "Branches each branch spawns.", 1, 4),
+        "spread_deg": Key("float", 35.0, "Angle between a branch and its parent, degrees.", 0.0, 90.0),
+        "max_faces": _faces(30000),
+    },
+    "plate-coral": {
+        **_PLACED,
+        "radius_m": Key("float", 0.35, "Mean radius of the plate, m.", 0.02, 20.0),
+        "thickness_m": Key("float", 0.03, "Thickness of the plate, m.", 0.002, 2.0),
+        "stalk_height_m": Key("float", 0.12, "Height of the plate's underside above the base, m.", 0.0, 10.0),
+        "stalk_radius_m": Key("float", 0.04, "Radius of the stalk, m.", 0.002, 2.0),
+        "cup": Key("float", 0.15, "Rise of the rim above the centre, relative to the radius.", -0.5, 1.0),
+        "waviness": Key("float", 0.12, "Relative amplitude of the rim's lobes.", 0.0, 0.5),
+        "octaves": _OCTAVES,
+        "max_faces": _faces(20480),
+    },
+    "encrusting-coral": {
+        **_PLACED,
+        "radius_m": Key("float", 0.25, "Mean radius of the crust's outline, m.", 0.01, 20.0),
+        "thickness_m": Key("float", 0.02, "Mean thickness, m.", 0.001, 1.0),
+        "lump_m": Key("float", 0.05, "Wavelength of the lumps, m.", 0.002, 10.0),
+        "octaves": _OCTAVES,
+        "max_faces": _faces(5120),
+    },
+    "fractal-rock": {
+        **_PLACED,
+        "radius_m": Key("float", 0.4, "Mean radius, m.", 0.01, 50.0),
+        "height_ratio": Key("float", 0.6, "Height / width.", 0.1, 2.0),
+        "roughness": Key("float", 0.15, "RMS fractal relief relative to the radius.", 0.0, 0.5),
+        "octaves": Key("int", 5, _OCTAVES.doc, 1, 8),
+        "max_faces": _faces(20480),
+    },
+    "rubble": {
+        "center_m": Key("vec2", REQUIRED, "Centre [x, y] of the rubble field, m.", required=True),
+        "depth_m": Key("float", REQUIRED, "Depth of the sea bed under it, m.", POINT_DEPTH_M[0], POINT_DEPTH_M[1],
+                       required=True),
+        "area_m": Key("vec2", [2.0, 2.0], "Extent [x, y] of the field, m."),
+        "count": Key("int", 40, "Number of pieces (fewer where they do not fit without overlapping).", 1, 5000),
+        "radius_range_m": Key("vec2", [0.03, 0.12], "Smallest and largest piece radius, m (log-uniform)."),
+        "roughness": Key("float", 0.2, "RMS fractal relief of a piece relative to its radius.", 0.0, 0.5),
+        "max_faces": _faces(40960),
+    },
+    "ripples": {
+        "depth_m": Key("float", REQUIRED, "Depth of the mean sea bed at center_m, m.", POINT_DEPTH_M[0],
+                       POINT_DEPTH_M[1], required=True),
+        "center_m": Key("vec2", [0.0, 4.5], "Centre [x, y] of the patch, m."),
+        "size_m": Key("vec2", [10.0, 10.0], "Extent [x, y], m."),
+        "ripple_wavelength_m": Key("float", 0.15, "Ripple wavelength (crest to crest), m.", 0.01, 100.0),
+        "ripple_height_m": Key("float", 0.015, "Ripple amplitude, m.", 0.0, 10.0),
+        "relief_m": Key("float", 0.04, "RMS of the fractal relief under the ripples, m.", 0.0, 10.0),
+        "octaves": _OCTAVES,
+        "slope_deg": Key("float", 0.0, "Slope of the bed, degrees (positive: deeper further away).", -60.0, 60.0),
+        "max_faces": _faces(250000),
+    },
+}
+
+_GENERATORS = {"massive-coral": coral.massive, "branching-coral": coral.branching, "plate-coral": coral.plate,
+               "encrusting-coral": coral.encrusting, "fractal-rock": terrain.rock, "rubble": terrain.rubble,
+               "ripples": terrain.ripples}
+
+
+def build_mesh(obj: dict, rng):
+    """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS`."""
+    from colorshift.errors import InputError
+
+    kind = obj["kind"]
+    mesh = _GENERATORS[kind](obj, rng)
+    if kind == "rubble":
+        x, y = obj["center_m"]
+        mesh = place(mesh, base_m=[x, y, obj["depth_m"]])
+    elif kind != "ripples":
+        mesh = place(mesh, base_m=obj["base_m"], tilt_deg=obj["tilt_deg"], yaw_deg=obj["yaw_deg"])
+    if kind == "ripples":
+        cell = (obj["size_m"][0] * obj["size_m"][1] / (len(mesh.faces) / 2)) ** 0.5
+        if cell > obj["ripple_wavelength_m"] / 4:
+            raise InputError(f"ripples: cells of about {cell:.3g} m cannot draw ripples of "
+                             f"{obj['ripple_wavelength_m']:g} m (at most a quarter wavelength); raise max_faces "
+                             "or shrink size_m")
+    if len(mesh.faces) > obj["max_faces"]:   # a generator bug, not bad input
+        raise AssertionError(f"{kind}: {len(mesh.faces)} faces exceed max_faces = {obj['max_faces']}")
+    return mesh

@@ -1,0 +1,182 @@
+"""The reef generators (colorshift.sim.scene.shapes): seeded, watertight, bounded, and ground truth
+that is the geometry's own ray-cast distance."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from colorshift.errors import InputError
+from colorshift.sim.scene import geometry
+from colorshift.sim.scene.shapes import SCHEMAS
+from colorshift.sim.scene.spec import check_scene_dict, load_scene
+
+ROOT = Path(__file__).resolve().parents[2]
+CAMERA = {"depth_m": 5.0, "range_m": 2.0}
+#: One small example of every kind (budgets kept small so the fast suite stays fast).
+EXAMPLES = {
+    "massive-coral": {"base_m": [0.0, 2.0, 5.0], "max_faces": 5120},
+    "branching-coral": {"base_m": [0.0, 2.0, 5.0], "levels": 3, "max_faces": 4000},
+    "plate-coral": {"base_m": [0.0, 2.0, 5.0], "tilt_deg": 60.0, "max_faces": 5248},
+    "encrusting-coral": {"base_m": [0.0, 2.0, 5.0], "tilt_deg": 90.0, "max_faces": 1280},
+    "fractal-rock": {"base_m": [0.0, 2.0, 5.0], "max_faces": 5120},
+    "rubble": {"center_m": [0.0, 2.0], "depth_m": 5.0, "count": 12, "max_faces": 4000},
+    "ripples": {"depth_m": 5.5, "size_m": [2.0, 2.0], "center_m": [0.0, 1.5], "max_faces": 20000},
+}
+SOLIDS = [k for k in SCHEMAS if k != "ripples"]
+
+
+def _obj(kind, **extra):
+    raw = {"camera": CAMERA, "objects": [{"kind": kind, **EXAMPLES[kind], **extra}]}
+    return check_scene_dict(raw)["objects"][0]
+
+
+def _mesh(kind, **extra):
+    (part,) = geometry.build(_obj(kind, **extra), CAMERA)
+    return part.mesh
+
+
+def test_every_kind_has_an_example():
+    assert set(EXAMPLES) == set(SCHEMAS)
+
+
+@pytest.mark.parametrize("kind", list(SCHEMAS))
+def test_same_seed_same_vertices_other_seed_other_vertices(kind):
+    a, b = _mesh(kind, seed=7), _mesh(kind, seed=7)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
+    c = _mesh(kind, seed=8)
+    assert c.vertices.shape != a.vertices.shape or not np.array_equal(a.vertices, c.vertices)
+
+
+@pytest.mark.parametrize("kind", SOLIDS)
+def test_solids_are_watertight_outward_and_shadeable(kind):
+    m = _mesh(kind, seed=3)
+    assert m.is_watertight
+    assert m.volume > 0                                      # faces wound outwards
+    n = np.linalg.norm(np.asarray(m.vertex_normals), axis=1)
+    assert np.all(np.isfinite(n)) and np.all(n > 0.5)        # every vertex has a normal to shade with
+    # Negative control: the same mesh with one face taken out is not watertight.
+    assert not trimesh.Trimesh(m.vertices, m.faces[1:], process=False).is_watertight
+
+
+def test_ripples_are_an_open_height_field_facing_up():
+    m = _mesh("ripples", seed=3)
+    assert np.all(m.face_normals[:, 2] > 0)
+    assert np.all(m.vertices[:, 2] < 0)
+
+
+@pytest.mark.parametrize("kind", list(SCHEMAS))
+def test_face_count_is_bounded_by_max_faces(kind):
+    for budget in (EXAMPLES[kind]["max_faces"], EXAMPLES[kind]["max_faces"] // 3):
+        try:
+            m = _mesh(kind, max_faces=budget)
+        except InputError:
+            continue                      # refused budgets are tested below
+        assert 0 < len(m.faces) <= budget
+    small, big = _mesh(kind, max_faces=EXAMPLES[kind]["max_faces"] // 3), _mesh(kind)
+    assert len(small.faces) <= len(big.faces)
+
+
+@pytest.mark.parametrize("kind, match", [("plate-coral", "too small"), ("branching-coral", "too small"),
+                                         ("rubble", "too small"), ("ripples", "quarter wavelength")])
+def test_a_budget_too_small_is_refused_in_one_line(kind, match):
+    with pytest.raises(InputError, match=match):
+        _mesh(kind, max_faces=20)
+
+
+def test_anchor_moves_the_object_with_the_camera():
+    obj = _obj("fractal-rock", anchor_m=[2.0, 5.0], seed=1)
+    here = geometry.build(obj, CAMERA)[0].mesh
+    moved = geometry.build(obj, {"depth_m": 6.5, "range_m": 3.0})[0].mesh
+    assert np.allclose(moved.vertices - here.vertices, [0.0, 1.0, -1.5])
+    plain = geometry.build({**obj, "anchor_m": None}, {"depth_m": 6.5, "range_m": 3.0})[0].mesh
+    assert np.array_equal(plain.vertices, here.vertices)
+
+
+def test_wall_fine_relief_leaves_old_walls_unchanged():
+    raw = {"camera": CAMERA, "objects": [{"kind": "wall", "width_m": 2.0, "cell_m": 0.1, "seed": 4}]}
+    wall = check_scene_dict(raw)["objects"][0]
+    old = geometry.build(wall, CAMERA)[0].mesh
+    assert np.array_equal(old.vertices, geometry.build({**wall, "fine_relief_m": 0.0}, CAMERA)[0].mesh.vertices)
+    rough = geometry.build({**wall, "fine_relief_m": 0.02}, CAMERA)[0].mesh
+    dy = rough.vertices[:, 1] - old.vertices[:, 1]
+    assert 0.005 < np.std(dy) < 0.05 and np.array_equal(rough.vertices[:, [0, 2]], old.vertices[:, [0, 2]])
+
+
+def _tiny_reef():
+    objects = [{"kind": k, **EXAMPLES[k], "seed": i + 1} for i, k in enumerate(SCHEMAS)]
+    objects[0]["base_m"] = [-0.5, 2.2, 5.3]
+    objects[1]["base_m"] = [0.5, 1.8, 5.4]
+    objects[2]["base_m"] = [0.0, 2.4, 4.8]
+    objects[3]["base_m"] = [-0.7, 2.6, 4.7]
+    objects[4]["base_m"] = [0.8, 2.5, 5.0]
+    raw = {"camera": {**CAMERA, "width": 24, "height": 16, "fov_deg": 60.0, "pitch_deg": -10.0,
+                      "filters": ["flip4-dive"]},
+           "render": {"integrator": "analytic"}, "isp": {"noise": False}, "objects": objects}
+    return check_scene_dict(raw)
+
+
+def _ray_cast(mesh, origin, dirs):
+    """First-hit distance of each ray (inf: none), Moller-Trumbore in float64 over every triangle."""
+    tri = np.asarray(mesh.vertices, dtype=float)[np.asarray(mesh.faces)]
+    v0, e1, e2 = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    s = origin - v0
+    q = np.cross(s, e1)
+    out = np.full(len(dirs), np.inf)
+    for i, d in enumerate(dirs):
+        p = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, p)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / det
+            u = np.einsum("ij,ij->i", s, p) * inv
+            v = (q @ d) * inv
+            t = np.einsum("ij,ij->i", e2, q) * inv
+        ok = (np.abs(det) > 1e-15) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6)
+        if ok.any():
+            out[i] = t[ok].min()
+    return out
+
+
+def test_ground_truth_range_is_the_ray_cast_distance_on_the_reef_geometry():
+    """The renderer's range AOV (analytic integrator: Mitsuba's ray_intersect at pixel centres) equals
+    the distance trimesh's own ray cast finds on the generated meshes, to float32 precision."""
+    from colorshift.sim.render.render import render
+    from colorshift.sim.scene.resolve import resolve
+
+    resolved = resolve(_tiny_reef())
+    gt = render(resolved, progress=False).ground_truth
+    union = trimesh.util.concatenate([sm.part.mesh for sm in resolved.meshes])
+    d = resolved.pose.ray_directions().reshape(-1, 3)
+    o = np.asarray(resolved.pose.origin, dtype=float)
+    t = _ray_cast(union, o, d)
+    hit = np.isfinite(t)
+    valid = gt["valid"].reshape(-1) == 1.0
+    assert hit.mean() > 0.6                                  # the reef fills most of the view
+    agree = valid == hit
+    assert agree.mean() >= 0.99                              # at most a grazing silhouette ray differs
+    both = valid & hit
+    r = gt["range"].reshape(-1).astype(float)
+    err = np.abs(r[both] - t[both])
+    assert err.max() <= 4e-6 * t[both].max()                 # float32: 2^-23 relative, a few ulps
+    # Negative control: the same comparison against the meshes moved 1 mm fails.
+    shifted = union.copy()
+    shifted.apply_translation([0.0, 0.001, 0.0])
+    t2 = _ray_cast(shifted, o, d)
+    both2 = both & np.isfinite(t2)
+    assert np.abs(r[both2] - t2[both2]).max() > 100 * 4e-6 * t[both].max()
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenes" / "families").glob("*.toml")), ids=lambda p: p.name)
+def test_family_scenes_are_reef_geometry_that_follows_the_camera(path):
+    from colorshift.sim.scene.resolve import resolve
+
+    spec = load_scene(path, ["camera.width=8", "camera.height=6"])
+    kinds = {o["kind"] for o in spec["objects"]}
+    assert kinds & set(SCHEMAS)
+    assert all(o["anchor_m"] is not None for o in spec["objects"])
+    deeper = load_scene(path, ["camera.width=8", "camera.height=6", f"camera.depth_m={spec['camera']['depth_m'] + 2}"])
+    a, b = resolve(spec), resolve(deeper)
+    za = min(float(sm.part.mesh.vertices[:, 2].min()) for sm in a.meshes)
+    zb = min(float(sm.part.mesh.vertices[:, 2].min()) for sm in b.meshes)
+    assert zb == pytest.approx(za - 2.0)

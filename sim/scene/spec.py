@@ -210,6 +210,10 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "rotation_deg": Key("vec3", [0.0, 0.0, 0.0], "Rotations about x, y, z (applied in that order), degrees."),
     },
 }
+#: Object keys added after sweeps' case ids were first recorded, with the value that means what the
+#: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
+#: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
 OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 

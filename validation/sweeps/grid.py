@@ -71,6 +71,12 @@ def scene_identity(scene: dict) -> dict:
     ident["scene"].pop("file", None)
     ident["scene"].pop("base_dir", None)
     ident["render"].pop("seed", None)
+    from colorshift.sim.scene.spec import IDENTITY_NEUTRAL
+
+    for obj in ident.get("objects", []):
+        for key, default in IDENTITY_NEUTRAL.items():
+            if key in obj and obj[key] == default:
+                del obj[key]       # a key added later, at the value that means what its absence meant
     return ident
 
 

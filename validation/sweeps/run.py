@@ -245,6 +245,7 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     dmax_rows = dmax_mod.dmax_table(all_rows, setting_keys=spec.dmax_setting, criteria=spec.dmax_criteria,
                                     path_key=spec.dmax_path, aggregate=spec.dmax_aggregate,
                                     fit=spec.dmax_fit) if all_rows else []
+    dmax_rows += pooled_dmax_rows(spec, all_rows)
     dmax_csv = dmax_mod.write_dmax_csv(out / "dmax.csv", dmax_rows, setting_keys=spec.dmax_setting)
     report_html = None
     if (spec.report_enabled if report is None else report) and all_rows:
@@ -258,3 +259,20 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     return SweepResult(out_dir=out, results_csv=results_csv, dmax_csv=dmax_csv, report_html=report_html,
                        n_cases=len(cases), n_computed=len(done) - n_resumed, n_resumed=n_resumed,
                        n_errors=n_errors, rows=tuple(all_rows), dmax_rows=tuple(dmax_rows))
+
+
+#: The ``scene`` value of dmax.csv's rows that pool every scene of the sweep.
+POOLED = "pooled"
+
+
+def pooled_dmax_rows(spec, rows) -> list[dict]:
+    """With ``scene`` among the ``[dmax] setting`` keys and more than one scene in the sweep (scene
+    families, issue 12), D_max also over all scenes together: rows with ``scene = "pooled"``, the
+    cases of every scene at a path combined by the spec's ``aggregate``."""
+    setting = tuple(spec.dmax_setting)
+    if "scene" not in setting or len({str(r.get("scene", "")) for r in rows}) < 2:
+        return []
+    rest = tuple(k for k in setting if k != "scene")
+    pooled = dmax_mod.dmax_table(rows, setting_keys=rest, criteria=spec.dmax_criteria, path_key=spec.dmax_path,
+                                 aggregate=spec.dmax_aggregate, fit=spec.dmax_fit)
+    return [{**r, "scene": POOLED} for r in pooled]

@@ -140,7 +140,8 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
     tables = None
     if integrator == "beer-lambert":
         tables = light_tables(r)
-        scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky)
+        scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky,
+                                      caustics=r.caustics)
     else:
         from colorshift.sim.spectral import trapezoid_weights
 

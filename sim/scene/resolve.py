@@ -51,6 +51,7 @@ class ResolvedScene:
     meshes: tuple[SceneMesh, ...]
     material_names: tuple[str, ...]
     reflectance: np.ndarray  # (n_materials, len(GRID_NM))
+    caustics: object = None  # colorshift.sim.light.caustics.CausticPattern, or None when [caustics] is off
 
     @property
     def filters(self) -> list[str]:
@@ -138,5 +139,13 @@ def resolve(spec: dict) -> ResolvedScene:
             meshes.append(SceneMesh(part, names.index(key), oid))
     if not meshes:
         raise InputError("the scene has no [[objects]]: add at least one (e.g. a wall)")
+    from colorshift.sim.light import caustics
+
+    pattern = None
+    if spec.get("caustics", {}).get("enabled"):
+        caustics.check_integrator(spec)
+        if illum.has_sun:
+            pattern = caustics.pattern(spec["caustics"], refractive_index=illum.refractive_index,
+                                       sun_travel_direction=illum.sun_travel_direction)
     return ResolvedScene(spec, water, illum, cam_sens, responses, isp, pose, tuple(meshes), tuple(names),
-                         np.stack(spectra))
+                         np.stack(spectra), pattern)

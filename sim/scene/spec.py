@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 from colorshift.errors import InputError, suggest
 from colorshift.limits import CAMERA_DEPTH_M, POINT_DEPTH_M, RANGE_M, SIZE_M
+from colorshift.sim.light.caustics import KEYS as CAUSTICS_KEYS
 from colorshift.sim.scene.keys import REQUIRED, Key  # noqa: F401 (re-exported: docs, datasets)
 from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
@@ -71,6 +72,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "enabled": Key("bool", True, "Diffuse sky light (through Snell's window) on or off."),
         "radiance_560_w_m2_sr_nm": Key("float", 0.06, "Uniform sky radiance at 560 nm above water, W/m2/sr/nm (D65 shape).", 0.0, 10.0),
     },
+    "caustics": CAUSTICS_KEYS,
     "surface": {
         "refractive_index": Key("float", 1.34, "Refractive index of the water for refraction and Fresnel.", 1.0, 2.0),
     },

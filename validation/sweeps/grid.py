@@ -73,6 +73,9 @@ def scene_identity(scene: dict) -> dict:
     ident["render"].pop("seed", None)
     from colorshift.sim.scene.spec import IDENTITY_NEUTRAL
 
+    if not ident.get("caustics", {}).get("enabled", False):
+        ident.pop("caustics", None)    # added later; off is what a scene without it meant
+
     for obj in ident.get("objects", []):
         for key, default in IDENTITY_NEUTRAL.items():
             if key in obj and obj[key] == default:

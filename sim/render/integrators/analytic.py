@@ -132,8 +132,12 @@ def linear(resolved: ResolvedScene, gt: dict[str, np.ndarray]) -> dict[str, np.n
 
     valid = gt["valid"] == 1.0
     normal = np.stack([gt["normal.X"], gt["normal.Y"], gt["normal.Z"]], axis=-1)
+    sun = None
+    if resolved.caustics is not None:     # the sun's irradiance pattern at each seen point
+        p = resolved.pose.origin + gt["range"][..., None] * resolved.pose.ray_directions()
+        sun = np.where(valid, resolved.caustics.factor(p.reshape(-1, 3)).reshape(valid.shape), 0.0)
     geom = PixelGeometry(range_m=gt["range"], depth_m=gt["depth"], normal=normal,
-                         material=np.where(valid, gt["material"], 0).astype(int), valid=valid)
+                         material=np.where(valid, gt["material"], 0).astype(int), valid=valid, sun_visible=sun)
     return linear_images(geom, resolved.reflectance, resolved.water, resolved.illumination, resolved.responses)
 
 

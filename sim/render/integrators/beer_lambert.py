@@ -48,9 +48,14 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         # Path (e), one interreflection between objects.
         self.interreflection = bool(props.get("interreflection", True))
         self.ready = False
+        self.caustics = None
 
-    def configure(self, consts: SceneConstants, tables: LightTables, *, sun: bool, sky: bool):
-        """Hand the integrator its tables (called after the scene is loaded)."""
+    def configure(self, consts: SceneConstants, tables: LightTables, *, sun: bool, sky: bool, caustics=None):
+        """Hand the integrator its tables (called after the scene is loaded); ``caustics``: a
+        :class:`colorshift.sim.light.caustics.CausticPattern` multiplying the sun, or None."""
+        from colorshift.sim.render.caustics import DrJitCaustics
+
+        self.caustics = None if caustics is None else DrJitCaustics(caustics)
         if tables.n_channels != self.channel_count:
             raise ValueError("channel count of the tables and the integrator differ")
         self.consts = consts
@@ -131,6 +136,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             cos_i = dr.dot(n, c.to_sun)
             lit = active & (cos_i > 0)
             lit &= ~scene.ray_test(si.spawn_ray(c.to_sun), lit)
+            if self.caustics is not None:
+                cos_i = cos_i * self.caustics.factor(si.p, lit)
             self._add(acc, sun_table, dr.select(lit, weight * cos_i, 0.0), mat, depth * c.sun_sec + extra_path, lit,
                       pair=pair)
         if self.use_sky:
@@ -151,6 +158,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         if self.use_sun:
             vis = active & ~scene.ray_test(mi.Ray3f(x, c.to_sun), active)
             ph = self._phase(dr.dot(c.sun_travel, towards), vis)
+            if self.caustics is not None:
+                ph = ph * self.caustics.factor(x, vis)
             self._add(acc, sun_table, dr.select(vis, weight * ph, 0.0), mat, zx * c.sun_sec + extra_path, vis,
                       per_material=per_material)
         if self.use_sky:

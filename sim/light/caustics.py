@@ -3,8 +3,8 @@
 Off by default (and in every shipped scene). When on, the direct sun on every lit point is
 multiplied by a pattern M(x, y, depth) with mean 1 over the surface, the focusing of sunlight by
 surface waves. For colour ranging it is a **confounder**: M does not depend on wavelength, but it
-changes the brightness of a point from place to place and from frame to frame by factors of 2-5
-in shallow water, unrelated to range; estimators that read range from brightness or from
+changes the brightness of a point from place to place and from frame to frame (with the default
+keys a standard deviation of 0.12 about the mean at 2 m, 0.48 at 10 m), unrelated to range; estimators that read range from brightness or from
 channel ratios of dim pixels see it as texture or noise. Use it to test how robust a method is,
 not in a study of D_max itself.
 

@@ -14,27 +14,17 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from colorshift.errors import InputError, suggest
 from colorshift.limits import CAMERA_DEPTH_M, POINT_DEPTH_M, RANGE_M, SIZE_M
+from colorshift.sim.light.caustics import KEYS as CAUSTICS_KEYS
+from colorshift.sim.scene.keys import REQUIRED, Key  # noqa: F401 (re-exported: docs, datasets)
+from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 
-@dataclass(frozen=True)
-class Key:
-    kind: str                 # float, int, bool, str, list, vec2, vec3, ev, wb, mix, any
-    default: Any
-    doc: str
-    lo: float | None = None
-    hi: float | None = None
-    choices: tuple | None = None
-    required: bool = False
-
-
-REQUIRED = object()
 #: render.integrator: the Monte-Carlo integrators, then the closed-form one.
 INTEGRATORS = ("beer-lambert", "volpath", "volpathmis", "analytic")
 
@@ -85,6 +75,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "enabled": Key("bool", True, "Diffuse sky light (through Snell's window) on or off."),
         "radiance_560_w_m2_sr_nm": Key("float", 0.06, "Uniform sky radiance at 560 nm above water, W/m2/sr/nm (D65 shape).", 0.0, 10.0),
     },
+    "caustics": CAUSTICS_KEYS,
     "surface": {
         "refractive_index": Key("float", 1.34, "Refractive index of the water for refraction and Fresnel.", 1.0, 2.0),
     },
@@ -156,6 +147,10 @@ _OBJECT_COMMON = {
     "seed": Key("int", 0, "Seed of the procedural geometry (and of the material_mix patches).", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),
+    "anchor_m": Key("vec2", None, "[range, depth] of the camera this object's positions were written for: when "
+                    "camera.range_m / camera.depth_m differ (a sweep, --set), the object moves with the camera "
+                    "(forward by the range difference, down by the depth difference). Default: positions are "
+                    "absolute."),
 }
 
 OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
@@ -169,6 +164,9 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "ridge_height_m": Key("float", 0.08, "How far a ridge stands out towards the camera, m.", 0.0, 10.0),
         "ridge_width_m": Key("float", 0.06, "Ridge width (Gaussian sigma), m.", 0.001, 10.0),
         "cell_m": Key("float", 0.05, "Mesh cell size, m.", 0.001, 10.0),
+        "fine_relief_m": Key("float", 0.0, "RMS of a multi-octave (fractal) relief on top, m (0: none).", 0.0, 10.0),
+        "fine_wavelength_m": Key("float", 0.8, "Longest wavelength of the fractal relief, m.", 0.01, 100.0),
+        "fine_octaves": Key("int", 4, "Octaves of the fractal relief (each half the wavelength and amplitude).", 1, 8),
     },
     "coral": {
         "center_m": Key("vec2", REQUIRED, "Horizontal position [x, y] of the centre, m (y forward from the camera).", required=True),
@@ -222,6 +220,11 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
         "rotation_deg": Key("vec3", [0.0, 0.0, 0.0], "Rotations about x, y, z (applied in that order), degrees."),
     },
 }
+#: Object keys added after sweeps' case ids were first recorded, with the value that means what the
+#: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
+#: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
+OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 
 

@@ -12,6 +12,8 @@ For C = (images x 3) channels, M materials and the path grid ``PATH_GRID_M``:
                    N)          reflected once (in either order), sun
 ``fb_sky``         (K, C, M,   the same for the sky
                    N)
+``g_sun``          (C, N)      sum_l W E_w(l) exp(-c P): the sun disk seen through water (times
+                               1 / its solid angle in the integrator)
 ``ff_sun``         (C, M, M,   sum_l W rho_m rho_n / pi E_w(l) exp(-c P): reflected by object
                    N2)         n, then by m (one interreflection), sun; N2 = 1024 nodes
 ``ff_sky``         (C, M, M,   the same for the sky
@@ -55,6 +57,7 @@ class LightTables:
     phase_nodes_per_sr: np.ndarray  # (K, PHASE_NODES) point samples, read by linear interpolation
     phase_sampling: np.ndarray      # (K,) probability of drawing a direction from component k
     sampling_rate_per_m: float     # rate for sampling scattering distances
+    g_sun: np.ndarray | None = None
 
     @property
     def n_channels(self) -> int:
@@ -77,10 +80,11 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     f_sun = path_tables.path_integrals(W, c, rho * e_w / np.pi)
     f_sky = path_tables.path_integrals(W, c, rho * l_sky / np.pi)
     k = len(bk)
-    g_all = path_tables.path_integrals(W, c, np.concatenate([l_sky[None, :], bk * e_w, bk * l_sky]))
+    g_all = path_tables.path_integrals(W, c, np.concatenate([l_sky[None, :], bk * e_w, bk * l_sky, e_w[None, :]]))
     g = g_all[:, 0]
+    g_sun = g_all[:, -1]
     h_sun = np.moveaxis(g_all[:, 1:1 + k], 1, 0)
-    h_sky = np.moveaxis(g_all[:, 1 + k:], 1, 0)
+    h_sky = np.moveaxis(g_all[:, 1 + k:1 + 2 * k], 1, 0)
     fb_sun = np.stack([path_tables.path_integrals(W, c, rho * (b * e_w) / np.pi) for b in bk])
     fb_sky = np.stack([path_tables.path_integrals(W, c, rho * (b * l_sky) / np.pi) for b in bk])
     pairs = (rho[:, None, :] * rho[None, :, :]).reshape(-1, rho.shape[1])      # (m * M + n, l)
@@ -94,4 +98,4 @@ def light_tables(resolved: ResolvedScene) -> LightTables:
     f32 = lambda a: np.ascontiguousarray(a, dtype=np.float32)  # noqa: E731
     q = phase.sampling_weights(W.sum(axis=0))
     return LightTables(f32(f_sun), f32(f_sky), f32(g), f32(h_sun), f32(h_sky), f32(fb_sun),
-                       f32(fb_sky), f32(ff_sun), f32(ff_sky), f32(phase.nodes_per_sr), q, rate)
+                       f32(fb_sky), f32(ff_sun), f32(ff_sky), f32(phase.nodes_per_sr), q, rate, g_sun=f32(g_sun))

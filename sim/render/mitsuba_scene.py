@@ -143,7 +143,8 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
     tables = None
     if integrator == "beer-lambert":
         tables = light_tables(r)
-        scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky)
+        scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky,
+                                      caustics=r.caustics)
     else:
         from colorshift.sim.spectral import trapezoid_weights
 
@@ -171,4 +172,6 @@ def scene_constants(scene, r: ResolvedScene) -> SceneConstants:
                           origin=r.pose.origin, forward=r.pose.forward, to_sun=-illum.sun_travel_direction,
                           sun_travel=illum.sun_travel_direction, sun_sec=1.0 / np.cos(illum.sun_water_angle_rad),
                           refractive_index=illum.refractive_index,
-                          window_half_angle=illum.snell_window_half_angle_rad, surface_shape_id=boundary)
+                          window_half_angle=illum.snell_window_half_angle_rad, surface_shape_id=boundary,
+                          sun_angular_radius_deg=float(r.spec["sun"].get("angular_radius_deg", 0.0))
+                          if illum.has_sun else 0.0)

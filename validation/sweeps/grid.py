@@ -72,6 +72,15 @@ def scene_identity(scene: dict) -> dict:
     ident["scene"].pop("file", None)
     ident["scene"].pop("base_dir", None)
     ident["render"].pop("seed", None)
+    from colorshift.sim.scene.spec import IDENTITY_NEUTRAL
+
+    if not ident.get("caustics", {}).get("enabled", False):
+        ident.pop("caustics", None)    # added later; off is what a scene without it meant
+
+    for obj in ident.get("objects", []):
+        for key, default in IDENTITY_NEUTRAL.items():
+            if key in obj and obj[key] == default:
+                del obj[key]       # a key added later, at the value that means what its absence meant
     return ident
 
 

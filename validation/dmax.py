@@ -265,15 +265,44 @@ def _as_float(x) -> float:
         raise InputError(f"metric value {x!r} is not a number") from None
 
 
+def _median_finite(vals) -> float:
+    a = np.array([_as_float(x) for x in vals], float)
+    a = a[np.isfinite(a)]
+    return float(np.median(a)) if a.size else float("nan")
+
+
+def vs_constant(method: str, outcome: str, abs_rel: float, abs_rel_constant: float) -> str:
+    """The plain-words comparison with the constant (no-information) predictor, which predicts
+    the mean distance everywhere and so fails every D_max criterion at every path."""
+    if method == "constant":
+        return "the constant predictor itself (no range information)"
+    why = []
+    if outcome == "fails-everywhere":
+        why.append("fails this criterion at every path, as the constant does")
+    if math.isfinite(abs_rel) and math.isfinite(abs_rel_constant) and abs_rel >= abs_rel_constant:
+        why.append(f"median AbsRel {abs_rel:.3g} >= the constant's {abs_rel_constant:.3g}")
+    if why:
+        return "no better than the constant predictor: " + "; ".join(why)
+    return "better than the constant predictor"
+
+
 def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
                criteria: Sequence[tuple[str, float | None]], path_key: str = "depth_plus_range_m",
-               aggregate: str = "median", fit: str = "isotonic") -> list[dict]:
+               aggregate: str = "median", fit: str = "isotonic", level: float | None = None,
+               n_boot: int | None = None, seed: int = 0) -> list[dict]:
     """D_max rows for every setting (distinct values of ``setting_keys``) and criterion.
 
     ``rows``: per-case results (mappings with ``path_key``, the setting keys and each
     criterion's metric column). Returns ``dmax.csv`` rows: the setting columns, then
-    :class:`DmaxResult`'s fields, ``path_key`` and a one-line ``note``.
+    :class:`DmaxResult`'s fields, ``path_key`` and a one-line ``note``; then the interval of
+    :func:`colorshift.validation.dmax_ci.dmax_interval` (``d_max_m`` becomes its local-fit
+    estimate, the isotonic interpolation stays in ``d_max_isotonic_m``; ``level``/``n_boot``
+    default to that module's, the bootstrap is seeded by ``seed`` and the setting) and the
+    comparison with the constant predictor (``abs_rel_median``, ``abs_rel_constant_median``,
+    ``vs_constant`` in words: :func:`vs_constant`).
     """
+    from colorshift.validation import dmax_ci
+
     if not criteria:
         raise InputError("give at least one D_max criterion, e.g. ('spearman', 0.5)")
     for name, _ in criteria:
@@ -284,20 +313,50 @@ def dmax_table(rows: Sequence[Mapping], *, setting_keys: Sequence[str],
         if missing:
             raise InputError(f"a result row lacks the column(s) {', '.join(missing)} needed for D_max")
         groups.setdefault(tuple(str(row[k]) for k in setting_keys), []).append(row)
+    ci = dict(level=dmax_ci.DEFAULT_LEVEL if level is None else level,
+              n_boot=dmax_ci.DEFAULT_BOOT if n_boot is None else n_boot, seed=seed)
     out = []
     for key, group in groups.items():
         paths = [_as_float(r[path_key]) for r in group]
+        ar = _median_finite(r.get("abs_rel") for r in group)
+        arc = _median_finite(r.get("abs_rel_constant") for r in group)
+        method = str(dict(zip(setting_keys, key)).get("method", ""))
+        label = "|".join(f"{k}={v}" for k, v in zip(setting_keys, key))
         for name, thr in criteria:
             crit = CRITERIA[name]
             vals = [_as_float(r.get(crit.metric)) for r in group]
-            res = d_max(paths, vals, criterion_name=name, threshold=thr, aggregate=aggregate, fit=fit)
-            out.append({**dict(zip(setting_keys, key)), **res.as_row(), "path_key": path_key})
+            res, iv = dmax_ci.dmax_interval(paths, vals, criterion_name=name, threshold=thr,
+                                            aggregate=aggregate, fit=fit, label=label, **ci)
+            row = {**dict(zip(setting_keys, key)), **res.as_row(), "path_key": path_key,
+                   **iv.as_row()}
+            row["note"] = interval_note(res, iv)
+            row.update(n_refined=sum(1 for r in group if str(r.get("refined", "")).lower() == "true"),
+                       abs_rel_median=ar, abs_rel_constant_median=arc,
+                       vs_constant=vs_constant(method, res.outcome, ar, arc))
+            out.append(row)
     return out
+
+
+def interval_note(res: DmaxResult, iv) -> str:
+    """The one-line note of a D_max row, with its interval where it has one."""
+    if res.outcome == "crossed" and iv.ci_method == "residual-bootstrap":
+        op = ">=" if res.direction == "at_least" else "<="
+        return (f"D_max = {iv.d_max_m:.2f} m, {100 * iv.ci_level:g} % interval "
+                f"[{iv.d_max_lo_m:.2f}, {iv.d_max_hi_m:.2f}] m ({res.metric} {op} {res.threshold:g} "
+                f"fails beyond it; local fit of {iv.n_window} cases; bracket "
+                f"{res.path_pass_m:g}-{res.path_fail_m:g} m)")
+    if res.outcome == "crossed":
+        return res.note + " (too few cases around the crossing for a fit: the bracket is the interval)"
+    return res.note
+
+
+INTERVAL_COLUMNS = ("d_max_lo_m", "d_max_hi_m", "d_max_isotonic_m", "ci_level", "ci_method", "n_window",
+                    "n_boot", "n_refined", "abs_rel_median", "abs_rel_constant_median", "vs_constant")
 
 
 def dmax_columns(setting_keys: Sequence[str]) -> list[str]:
     fields = [f for f in DmaxResult.__dataclass_fields__]
-    return [*setting_keys, *fields, "path_key", "note"]
+    return [*setting_keys, *fields, *INTERVAL_COLUMNS, "path_key", "note"]
 
 
 def write_dmax_csv(path, rows: Sequence[Mapping], *, setting_keys: Sequence[str]):

@@ -19,8 +19,17 @@ import click
 @click.option("--no-report", is_flag=True, help="Skip report.html.")
 @click.option("--overwrite", is_flag=True,
               help="Replace --out when it holds anything but an earlier run of this same spec.")
+@click.option("--set", "overrides", multiple=True, metavar="KEY.PATH=VALUE",
+              help="Override a sweep-spec key, e.g. --set grid.water='[\"I\"]' --set noise_realisations=2 "
+                   "--set dmax.refine_steps=2 (values are TOML, as for render --set). Repeatable.")
+@click.option("--quick", is_flag=True,
+              help="A first look: every grid axis but depth_m and range_m keeps only its first value, "
+                   "and D_max is refined by at most 2 steps.")
+@click.option("--max-cases", type=click.IntRange(min=1), default=None,
+              help="Compute at most this many new cases, then write what is finished (a rerun resumes).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_report, overwrite, quiet):
+def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_report, overwrite,
+             overrides, quick, max_cases, quiet):
     """Run the sweep SWEEP (a TOML file, see scenes/sweeps/README.md) into --out.
 
     Each case is imaged (fast = true: the analytic model; else rendered with Mitsuba), every
@@ -36,11 +45,13 @@ def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_re
     from colorshift.validation.sweeps import load_spec, run_sweep
     from colorshift.validation.cases.thesis import is_thesis_sweep, table
 
-    spec = load_spec(sweep)
+    spec = load_spec(sweep, list(overrides))
+    if quick:
+        spec = load_spec(sweep, list(overrides) + quick_overrides(spec))
     if (update_reference or check_reference) and spec.reference_path is None:
         raise InputError(f"sweep {sweep} has no `reference` key; add e.g. reference = \"reference/NAME.json\"")
     result = run_sweep(spec, out_dir, quiet=quiet, resume=not no_resume,
-                       report=False if no_report else None, overwrite=overwrite)
+                       report=False if no_report else None, overwrite=overwrite, max_cases=max_cases)
     rows = list(result.rows)
     if is_thesis_sweep(rows):
         click.echo(table(rows))
@@ -51,11 +62,18 @@ def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_re
         setting = ", ".join(f"{k}={row[k]}" for k in spec.dmax_setting if k in row)
         value = row.get("d_max_m")
         shown = f"{float(value):.1f} m" if value not in (None, "") and value == value else row.get("outcome")
+        lo, hi = row.get("d_max_lo_m"), row.get("d_max_hi_m")
+        if isinstance(lo, float) and isinstance(hi, float) and lo == lo and hi == hi:
+            shown += f" [{lo:.1f}, {hi:.1f}]"
         click.echo(f"D_max [{row.get('criterion')} {row.get('threshold')}] {setting}: {shown} ({row.get('outcome')})")
+    if max_cases is not None and result.n_computed + result.n_resumed < result.n_cases:
+        click.echo(f"stopped after --max-cases {max_cases}: rerun to resume the rest")
     click.echo(f"results: {result.results_csv}")
     click.echo(f"D_max:   {result.dmax_csv}")
     if result.report_html:
         click.echo(f"report:  {result.report_html}")
+    if (Path(out_dir) / "boundary-fit.csv").exists():
+        click.echo(f"boundary: {Path(out_dir) / 'boundary.csv'}, {Path(out_dir) / 'boundary-fit.csv'}")
     if update_reference:
         path = ref.write(spec.reference_path, rows)
         click.echo(f"reference rewritten: {path}")
@@ -66,3 +84,18 @@ def validate(sweep, out_dir, no_resume, update_reference, check_reference, no_re
         if problems:
             raise click.exceptions.Exit(1)
         click.echo(f"reference: all {len(rows)} rows within tolerance of {Path(spec.reference_path)}")
+
+
+def quick_overrides(spec) -> list[str]:
+    """``--quick``'s overrides: each grid axis but depth and range cut to its first value,
+    ``[dmax] refine_steps`` to at most 2."""
+    import json
+
+    from colorshift.validation.sweeps.spec import PATH_AXES
+
+    out = [f"grid.{axis}=[{json.dumps(values[0])}]" for axis, values in spec.grid.items()
+           if axis not in PATH_AXES and len(values) > 1
+           and isinstance(values[0], (str, int, float, bool))]
+    if spec.dmax_refine_steps > 2:
+        out.append("dmax.refine_steps=2")
+    return out

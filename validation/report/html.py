@@ -47,7 +47,8 @@ NUMERIC_COLUMNS = {"depth_m", "range_m", "depth_plus_range_m", "true_path_median
                    "shift", "n_valid", "coverage", "abs_rel_constant", "spearman_within",
                    "spearman_range", "spearman_path", "resolution_m", "resolution_total_m",
                    "resolution_slope_per_m", "resolution_sigma", "resolution_block_m", "d_max_m", "path_pass_m", "path_fail_m",
-                   "metric_pass", "metric_fail", "threshold", "path_min_m", "path_max_m", "case_index"}
+                   "metric_pass", "metric_fail", "threshold", "path_min_m", "path_max_m", "case_index",
+                   "d_max_lo_m", "d_max_hi_m", "d_max_isotonic_m", "abs_rel_median", "abs_rel_constant_median"}
 
 THESIS_CLAIM = ("The thesis (Jones 2017, ch. IV) places the local limit D_max,l between 10.3 and "
                 "13.3 m of total path (depth + range) for clear Oahu water and an 8-bit GoPro; "
@@ -185,7 +186,10 @@ def _summary(rows, dmax_rows, *, methods, setting, criteria, path_key, colour) -
     out.append("<div class='key'><ul>" + "".join(words) + "</ul><p>" + html.escape(THESIS_CLAIM) + "</p></div>")
     # the one table: D_max per criterion x water type (columns) and method x pipeline (rows)
     if dmax_rows:
+        from colorshift.validation.report.dmax_sections import constant_flags
+
         out.append(_dmax_summary_table(dmax_rows, setting=setting, criteria=criteria, path_key=path_key))
+        out.append(constant_flags(dmax_rows, setting=setting))
     # the cases of a small sweep (the five thesis cases in the demo), each method beside the baseline
     cases = list(dict.fromkeys((r.get("depth_m"), r.get("range_m")) for r in rows))
     if rows and len(cases) <= 10:
@@ -377,11 +381,15 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
                  "metric is not allowed to improve with path; n_fail_below counts raw violations)."
                  "</p>")
     parts.extend(_dmax_figures(dmax_rows, rows, setting=setting, criteria=criteria, colour=colour))
+    from colorshift.validation.report.dmax_sections import boundary_section
+
+    parts.extend(boundary_section(d, setting=setting))
     if dmax_rows:
         iv = rf.interval_columns(dmax_rows)
         parts.append("<details><summary>Every row of dmax.csv</summary>"
                      + _table(dmax_rows, [*setting, "method", "criterion", "threshold", "outcome", "d_max_m",
-                                          *(iv or ()), "path_pass_m", "path_fail_m", "n_fail_below", "note"],
+                                          *(iv or ()), "path_pass_m", "path_fail_m", "n_fail_below",
+                                          *(["vs_constant"] if "vs_constant" in dmax_rows[0] else []), "note"],
                               caption="" if iv else "No interval was computed for D_max (dmax.csv has no "
                                                     "interval columns): the value alone.")
                      + "</details>")

@@ -217,35 +217,64 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     if not quiet:
         from tqdm import tqdm
         bar = tqdm(total=len(cases), initial=n_resumed, desc=spec.name, unit="case")
+    def compute(c: Case, refined: int = 0) -> list:
+        path = out / "cases" / f"{c.case_id}.json"
+        if resume and refined:
+            rows = _load_case_file(path, c, methods)
+            if rows is not None:
+                return rows
+        t_start = time.perf_counter()
+        data = runner.run(c, realisations=spec.noise_realisations)
+        common = {"case_index": c.index, "case_id": c.case_id, **c.values,
+                  "depth_plus_range_m": float(c.values["depth_m"]) + float(c.values["range_m"]),
+                  "refined": bool(refined), "refine_round": int(refined), **case_columns(data)}
+        rows, per_method = [], {}
+        for m in methods:
+            row, results = evaluate_method(spec, data, backend, m)
+            rows.append({**common, "method": m, **row})
+            if results:
+                per_method[m] = results[0]
+        if c.case_id in samples:
+            _write_sample(out / "samples" / f"{c.case_id}.npz", c, data, per_method)
+        _write_case_file(path, c, rows, time.perf_counter() - t_start)
+        return _load_case_file(path, c)
+
+    extra: list[Case] = []
     try:
         for c in todo:
-            t_start = time.perf_counter()
-            data = runner.run(c, realisations=spec.noise_realisations)
-            common = {"case_index": c.index, "case_id": c.case_id, **c.values,
-                      "depth_plus_range_m": float(c.values["depth_m"]) + float(c.values["range_m"]),
-                      **case_columns(data)}
-            rows, per_method = [], {}
-            for m in methods:
-                row, results = evaluate_method(spec, data, backend, m)
-                rows.append({**common, "method": m, **row})
-                if results:
-                    per_method[m] = results[0]
-            if c.case_id in samples:
-                _write_sample(out / "samples" / f"{c.case_id}.npz", c, data, per_method)
-            t_case = time.perf_counter() - t_start
-            path = _write_case_file(out / "cases" / f"{c.case_id}.json", c, rows, t_case)
-            done[c.case_id] = _load_case_file(path, c)
+            done[c.case_id] = compute(c)
             if bar is not None:
                 bar.update(1)
+        if spec.dmax_refine_steps and all(c.case_id in done for c in cases):
+            from colorshift.validation.sweeps.refine import refine
+
+            def more(n):
+                if bar is not None:
+                    bar.total += n
+                    bar.set_description(f"{spec.name} (refining D_max)")
+                    bar.refresh()
+
+            def step(c, round_):
+                rows = compute(c, refined=round_)
+                if bar is not None:
+                    bar.update(1)
+                return rows
+
+            extra = refine(spec, cases, done, step, progress=more)
     finally:
         if bar is not None:
             bar.close()
-        all_rows = [r for c in cases if c.case_id in done for r in done[c.case_id]]
+        all_rows = [r for c in [*cases, *extra] if c.case_id in done for r in done[c.case_id]]
         results_csv = atomic_write_csv(out / "results.csv", all_rows, result_columns(all_rows))
     dmax_rows = dmax_mod.dmax_table(all_rows, setting_keys=spec.dmax_setting, criteria=spec.dmax_criteria,
                                     path_key=spec.dmax_path, aggregate=spec.dmax_aggregate,
-                                    fit=spec.dmax_fit) if all_rows else []
+                                    fit=spec.dmax_fit, level=spec.dmax_level, n_boot=spec.dmax_bootstrap,
+                                    seed=spec.seed) if all_rows else []
     dmax_csv = dmax_mod.write_dmax_csv(out / "dmax.csv", dmax_rows, setting_keys=spec.dmax_setting)
+    if spec.dmax_boundary and all_rows:
+        from colorshift.validation import boundary
+
+        boundary.write(out, all_rows, spec)
     report_html = None
     if (spec.report_enabled if report is None else report) and all_rows:
         from colorshift.validation.report import write_report
@@ -256,5 +285,5 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         print(f"colorshift validate: {n_errors} result row(s) have no metrics; see the status "
               f"column of {results_csv}", file=sys.stderr)
     return SweepResult(out_dir=out, results_csv=results_csv, dmax_csv=dmax_csv, report_html=report_html,
-                       n_cases=len(cases), n_computed=len(done) - n_resumed, n_resumed=n_resumed,
+                       n_cases=len(cases) + len(extra), n_computed=len(done) - n_resumed, n_resumed=n_resumed,
                        n_errors=n_errors, rows=tuple(all_rows), dmax_rows=tuple(dmax_rows))

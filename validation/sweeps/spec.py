@@ -26,7 +26,8 @@ TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisation
             "estimator", "dmax", "report", "render", "reference")
 RENDER_KEYS = ("spp", "integrator")
 WATER_KEYS = tuple(SCENE_SCHEMA["water"])     # a [waters.NAME] table takes the scene's [water] keys
-DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit")
+DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit", "level", "bootstrap", "refine_steps",
+             "refine_criteria", "boundary")
 CRITERION_KEYS = ("name", "threshold")
 REPORT_KEYS = ("enabled", "samples", "max_samples")
 RELATIVE_TRUTHS = ("range", "path")
@@ -89,6 +90,11 @@ class SweepSpec:
     render_spp: int = 16
     render_integrator: str = "beer-lambert"
     reference: str | None = None
+    dmax_level: float = 0.9            # [dmax] level: the interval's confidence level
+    dmax_bootstrap: int = 400          # [dmax] bootstrap: replicates of the interval
+    dmax_refine_steps: int = 0         # [dmax] refine_steps: bisection steps per crossing
+    dmax_refine_criteria: tuple = ()   # [dmax] refine_criteria: criteria refined (default: all)
+    dmax_boundary: bool = False        # [dmax] boundary: range_max per camera depth (boundary.csv)
     raw: dict = field(repr=False, default_factory=dict)
 
     @property
@@ -221,6 +227,28 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                          name="[dmax] path")
     agg = check_choice(dm.get("aggregate", "median"), dmax_mod.AGGREGATES, name="[dmax] aggregate")
     dfit = check_choice(dm.get("fit", "isotonic"), dmax_mod.FITS, name="[dmax] fit")
+    dlevel = _expect(dm.get("level", 0.9), (int, float), "[dmax] level")
+    if not 0.5 <= dlevel < 1.0:
+        raise InputError(f"[dmax] level must be from 0.5 to below 1 (e.g. 0.9), not {dlevel!r}")
+    dboot = _expect(dm.get("bootstrap", 400), int, "[dmax] bootstrap")
+    if not 50 <= dboot <= 100000:
+        raise InputError(f"[dmax] bootstrap must be from 50 to 100000 replicates, not {dboot}")
+    dsteps = _expect(dm.get("refine_steps", 0), int, "[dmax] refine_steps")
+    if not 0 <= dsteps <= 12:
+        raise InputError(f"[dmax] refine_steps must be from 0 to 12, not {dsteps}")
+    if dsteps and not {"depth_m", "range_m"} <= set(grid):
+        raise InputError("[dmax] refine_steps needs depth_m and range_m in [grid] (new cases are placed "
+                         "between grid cases)")
+    if dsteps and dpath != "depth_plus_range_m":
+        raise InputError("[dmax] refine_steps needs path = \"depth_plus_range_m\" (cases are placed by "
+                         "depth and range)")
+    rcrit = _expect(dm.get("refine_criteria", [c[0] for c in criteria]), list, "[dmax] refine_criteria")
+    for c in rcrit:
+        _expect(c, str, "each [dmax] refine_criteria entry")
+        _unknown([c], [n for n, _ in criteria], "[dmax] refine_criteria (the criteria listed)")
+    dbound = _expect(dm.get("boundary", False), bool, "[dmax] boundary")
+    if dbound and not {"depth_m", "range_m"} <= set(grid):
+        raise InputError("[dmax] boundary needs depth_m and range_m in [grid]")
 
     rend = _expect(raw.get("render", {}), dict, "[render]")
     _unknown(rend, RENDER_KEYS, "[render]")
@@ -260,7 +288,8 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                      dmax_path=dpath, dmax_aggregate=agg, dmax_fit=dfit, report_enabled=rep_enabled,
                      report_samples=tuple(flatten(s, "") for s in samples), report_max_samples=max_samples,
                      render_spp=render_spp, render_integrator=render_integrator, reference=reference,
-                     raw=raw)
+                     dmax_level=float(dlevel), dmax_bootstrap=dboot, dmax_refine_steps=dsteps,
+                     dmax_refine_criteria=tuple(rcrit), dmax_boundary=dbound, raw=raw)
     from colorshift.validation.sweeps.grid import expand
 
     expand(spec)       # every case checked before anything runs

@@ -59,16 +59,19 @@ def _f(x) -> float:
 
 def boundary_rows(rows: Sequence[Mapping], *, setting_keys: Sequence[str], criteria, level: float = 0.9,
                   n_boot: int = 400, seed: int = 0, aggregate: str = "median",
-                  fit: str = "isotonic") -> list[dict]:
-    """``boundary.csv``'s rows (module docstring)."""
+                  fit: str = "isotonic", depths_m: Sequence[float] | None = None) -> list[dict]:
+    """``boundary.csv``'s rows (module docstring); ``depths_m``: the camera depths to measure at
+    (the grid's; default every depth with at least 2 cases)."""
     groups: dict = {}
     for r in rows:
         groups.setdefault(tuple(str(r.get(k)) for k in setting_keys), []).append(r)
     out = []
     for key, group in groups.items():
         depths = sorted({_f(r.get("depth_m")) for r in group})
-        # only the depths with a range sweep (grid depths; a path-refined case has a depth of its own)
-        depths = [d for d in depths if sum(abs(_f(r.get("depth_m")) - d) < 1e-9 for r in group) >= 2]
+        if depths_m is not None:      # the grid's depths (a path-refined case has a depth of its own)
+            depths = sorted({float(d) for d in depths_m})
+        else:
+            depths = [d for d in depths if sum(abs(_f(r.get("depth_m")) - d) < 1e-9 for r in group) >= 2]
         for name, thr in criteria:
             metric = CRITERIA[name].metric
             for d in depths:
@@ -147,7 +150,7 @@ def write(out_dir, rows: Sequence[Mapping], spec) -> tuple[Path, Path]:
     keys = list(spec.dmax_setting)
     brows = boundary_rows(rows, setting_keys=keys, criteria=spec.dmax_criteria, level=spec.dmax_level,
                           n_boot=spec.dmax_bootstrap, seed=spec.seed, aggregate=spec.dmax_aggregate,
-                          fit=spec.dmax_fit)
+                          fit=spec.dmax_fit, depths_m=spec.grid["depth_m"])
     frows = fit_rows(brows, setting_keys=keys, level=spec.dmax_level)
     out = Path(out_dir)
     return (atomic_write_csv(out / "boundary.csv", brows, [*keys, *BOUNDARY_COLUMNS]),

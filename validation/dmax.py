@@ -346,7 +346,8 @@ def interval_note(res: DmaxResult, iv) -> str:
                 f"fails beyond it; local fit of {iv.n_window} cases; bracket "
                 f"{res.path_pass_m:g}-{res.path_fail_m:g} m)")
     if res.outcome == "crossed":
-        return res.note + " (too few cases around the crossing for a fit: the bracket is the interval)"
+        return (res.note + f"; no line could be fitted around the crossing, so the interval "
+                f"[{iv.d_max_lo_m:g}, {iv.d_max_hi_m:g}] m is where the raw metric is ambiguous")
     return res.note
 
 

@@ -31,8 +31,11 @@ the metric's whole change across the window (then the line is hardly determined)
 
 Outcomes other than ``crossed`` get no interval from the fit: ``crossed-not-interpolable`` (and
 a crossing whose window has under 4 finite cases, 3 distinct paths, or a slope in the wrong
-sense) gets the bracket ``[path_pass_m, path_fail_m]`` (``ci_method = "bracket"``); ``not-reached``
-and ``fails-everywhere`` get none (NaN; D_max is a bound only).
+sense) gets the *ambiguity range* (``ci_method = "bracket"``): from the shortest path at which the
+raw (combined, unfitted) metric fails to the longest at which it passes, which is the bracket
+``[path_pass_m, path_fail_m]`` for a monotone metric and wider where the metric recovers after
+failing (``n_fail_below`` > 0); ``not-reached`` and ``fails-everywhere`` get none (NaN; D_max is
+a bound only).
 
 **Refinement.** :func:`next_point` is the bisection step: the midpoint of the current bracket,
 while it is wider than ``min_step_m``. The sweep (:mod:`colorshift.validation.sweeps.refine`)
@@ -49,7 +52,7 @@ import numpy as np
 from colorshift import seeds
 from colorshift.errors import InputError
 
-from colorshift.validation.dmax import criterion, d_max
+from colorshift.validation.dmax import _combine, criterion, d_max
 
 DEFAULT_LEVEL = 0.9
 DEFAULT_BOOT = 400
@@ -108,12 +111,17 @@ def dmax_interval(path_m, values, *, criterion_name: str, threshold: float | Non
     nan = float("nan")
     iso = res.d_max_m
     none = DmaxInterval(nan, nan, nan, iso, float(level), "none", 0, 0)
-    bracket = DmaxInterval(iso, res.path_pass_m, res.path_fail_m, iso, float(level), "bracket", 0, 0)
-    if res.outcome == "crossed-not-interpolable":
-        return res, bracket
-    if res.outcome != "crossed":
+    if res.outcome not in ("crossed", "crossed-not-interpolable"):
         return res, none
     crit = criterion(criterion_name)
+    paths, raw, _ = _combine(np.asarray(path_m, float).ravel(), np.asarray(values, float).ravel(), crit,
+                             aggregate)
+    ok_raw = np.array([crit.passes(x, res.threshold) for x in raw])
+    amb_lo = min(res.path_pass_m, float(paths[~ok_raw].min()) if (~ok_raw).any() else res.path_pass_m)
+    amb_hi = max(res.path_fail_m, float(paths[ok_raw].max()) if ok_raw.any() else res.path_fail_m)
+    bracket = DmaxInterval(iso, amb_lo, amb_hi, iso, float(level), "bracket", 0, 0)
+    if res.outcome == "crossed-not-interpolable":
+        return res, bracket
     p = np.asarray(path_m, float).ravel()
     y = _transform(np.asarray(values, float).ravel(), crit.interpolation)
     keep = np.isfinite(y)

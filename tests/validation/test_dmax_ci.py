@@ -90,6 +90,10 @@ def test_outcomes_without_a_fit():
     assert (nan.d_max_lo_m, nan.d_max_hi_m) == (6.0, 9.0)
     _, few = dmax_interval([3, 6, 9], [0.9, 0.7, 0.2], criterion_name="spearman")
     assert few.ci_method == "bracket" and (few.d_max_lo_m, few.d_max_hi_m) == (6.0, 9.0)
+    # a metric that recovers after failing: the interval is the whole ambiguous range
+    res, amb = dmax_interval([3, 6, 9, 12], [0.9, 0.3, 0.7, np.nan], criterion_name="spearman")
+    assert res.outcome == "crossed" and res.n_fail_below == 1 and amb.ci_method == "bracket"
+    assert (amb.d_max_lo_m, amb.d_max_hi_m) == (3.0, 9.0)
     assert next_point([3, 6, 9], [0.9, 0.9, 0.9], criterion_name="spearman") is None
     assert next_point([3, 6, 9], [0.9, 0.7, 0.2], criterion_name="spearman") == 7.5
     assert next_point([3, 3.05], [0.9, 0.2], criterion_name="spearman", min_step_m=0.05) is None

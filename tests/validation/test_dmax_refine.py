@@ -178,3 +178,36 @@ def test_refining_further_moves_dmax_less_than_its_interval(tmp_path):
     assert by[2]["d_max_lo_m"] <= by[4]["d_max_m"] <= by[2]["d_max_hi_m"], (by[2], by[4])
     assert abs(by[4]["d_max_m"] - by[2]["d_max_m"]) < by[2]["d_max_hi_m"] - by[2]["d_max_lo_m"]
     assert max(r["refine_round"] for r in rows) >= 3      # it did refine further
+
+
+def test_report_says_no_better_than_the_constant_and_draws_the_boundary(tmp_path):
+    from colorshift.files import atomic_write_csv
+    from colorshift.validation.report.dmax_sections import boundary_section, constant_flags
+
+    dmax_rows = dmax_table(
+        [{"method": m, "depth_plus_range_m": p, "spearman": s, "abs_rel": a, "abs_rel_constant": 0.1}
+         for m, s, a in (("good", None, 0.05), ("bad", -0.2, 0.3), ("constant", float("nan"), 0.1))
+         for p in (3.0, 6.0, 9.0, 12.0)
+         for s in ([1.0 - 0.06 * p] if s is None else [s])],
+        setting_keys=["method"], criteria=[("spearman", 0.5)])
+    by = {d["method"]: d for d in dmax_rows}
+    assert by["good"]["vs_constant"] == "better than the constant predictor"
+    assert by["bad"]["vs_constant"].startswith("no better than the constant predictor: fails")
+    assert "AbsRel 0.3 >= the constant's 0.1" in by["bad"]["vs_constant"]
+    assert by["constant"]["vs_constant"].startswith("the constant predictor itself")
+    text = constant_flags(dmax_rows, setting=["method"])
+    assert "<b>bad is no better than the constant predictor</b> in 1 of 1" in text
+    assert "good</b> is better than the constant predictor" in text
+    # the boundary: range_max = 10 - depth, exactly
+    rows = [{"method": "good", "depth_m": d, "range_m": r, "spearman": 0.5 + 0.05 * (10.0 - d - r)}
+            for d in (2.0, 4.0, 6.0) for r in (1.0, 3.0, 5.0, 7.0, 9.0)]
+    brows = bd.boundary_rows(rows, setting_keys=["method"], criteria=[("spearman", 0.5)])
+    assert [round(b["range_max_m"], 6) for b in brows] == [8.0, 6.0, 4.0]
+    frows = bd.fit_rows(brows, setting_keys=["method"])
+    assert frows[0]["const_path"] == "consistent" and frows[0]["slope"] == pytest.approx(-1.0)
+    assert frows[0]["path_max_median_m"] == pytest.approx(10.0)
+    atomic_write_csv(tmp_path / "boundary.csv", brows, ["method", *bd.BOUNDARY_COLUMNS])
+    atomic_write_csv(tmp_path / "boundary-fit.csv", frows, ["method", *bd.FIT_COLUMNS])
+    parts = boundary_section(tmp_path, setting=[])
+    assert any("data:image/png;base64," in p for p in parts)
+    assert any("consistent" in p for p in parts)

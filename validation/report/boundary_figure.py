@@ -84,3 +84,22 @@ def boundary_table(frows: list, *, setting: list) -> tuple[list, list]:
     cols = [*setting, "method", "criterion", "n_depths", "slope", "slope_lo", "slope_hi", "const_path",
             "path_max_median_m", "path_max_min_m", "path_max_max_m", "note"]
     return [{k: f.get(k, "") for k in cols} for f in frows], cols
+
+
+def write_png(results_dir, out, *, criterion: str, method: str, panel_key: str | None = None):
+    """The boundary figure of a finished sweep (its ``boundary.csv``) as a PNG file (the README's
+    ``docs/figures/dmax-boundary.png``)."""
+    from pathlib import Path
+
+    from colorshift.errors import InputError
+    from colorshift.files import atomic_write_bytes, read_csv
+
+    d = Path(results_dir)
+    if not (d / "boundary.csv").exists():
+        raise InputError(f"{d} has no boundary.csv: run a sweep with [dmax] boundary = true")
+    frows = read_csv(d / "boundary-fit.csv") if (d / "boundary-fit.csv").exists() else []
+    fig = boundary_figure(read_csv(d / "boundary.csv"), frows, criterion=criterion, method=method,
+                          panel_key=panel_key)
+    if fig is None:
+        raise InputError(f"{d}/boundary.csv has no crossing for {method} by {criterion}")
+    return atomic_write_bytes(Path(out), fig)

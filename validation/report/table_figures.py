@@ -99,6 +99,12 @@ def _quantiles(p: np.ndarray, v: np.ndarray):
     return up, q
 
 
+def _positive(x) -> bool:
+    """A finite value > 0 (what a log axis can show; an infinite resolution cannot)."""
+    v = _num(x)
+    return math.isfinite(v) and v > 0
+
+
 def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criterion: str,
                 panel_keys, water_key: str = "water", log: bool = False, path_key: str = "depth_plus_range_m",
                 threshold: float | None = None, aggregate: str = "median", fit: str = "isotonic",
@@ -134,7 +140,7 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
             p = np.array([_num(r.get(path_key)) for r in sel])
             v = np.array([_num(r.get(metric)) for r in sel])
             if log:
-                v = np.where(v > 0, v, np.nan)
+                v = np.where(np.isfinite(v) & (v > 0), v, np.nan)
             c = wc[w]
             a.plot(p, v, "o", ms=3.5, color=c, alpha=0.45, mec="none")
             up, q = _quantiles(p, v)
@@ -157,13 +163,13 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
                     dmx = _num(d["d_max_m"])
                     if math.isfinite(dmx):
                         a.axvline(dmx, color=c, ls="--", lw=1.2)
-        if log and not any(_num(r.get(metric)) > 0 for r in rows if _setting_label(r, panel_keys) == pl):
+        if log and not any(_positive(r.get(metric)) for r in rows if _setting_label(r, panel_keys) == pl):
             a.text(0.5, 0.5, f"no positive {metric}\n(0 = no noise)", transform=a.transAxes,
                    ha="center", va="center")
         if threshold is not None:
             a.axhline(threshold, color="k", ls=":", lw=1.2)
         a.axvspan(*THESIS_BAND, color=THESIS_COLOUR, zorder=0)
-        if log and any(_num(r.get(metric)) > 0 for r in rows):
+        if log and any(_positive(r.get(metric)) for r in rows):
             a.set_yscale("log")
         a.set_xlabel(f"{path_key} (m)")
         if i % cols == 0:

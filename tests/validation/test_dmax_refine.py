@@ -60,6 +60,8 @@ def test_refinement_places_cases_in_the_bracket_and_narrows_it():
     for _, d, r in made:      # every new case lies on the path axis inside the first bracket
         assert before["path_pass_m"] <= d + r <= before["path_fail_m"]
     assert after["n_refined"] == 3
+    again = {c.case_id: _rows(c) for c in cases}
+    assert len(refine(spec, cases, again, lambda c, k: _rows(c, k), max_new=1)) == 1   # --max-cases
 
 
 def test_boundary_refinement_at_each_depth_and_the_slope_test():

@@ -77,7 +77,8 @@ def test_summary_comes_first_with_the_dmax_table_and_the_baseline(swept):
     assert page.index("<h2 id='summary'>") < page.index("<img ")
     assert page.index("id='dmax-summary'") < page.index("<img ")
     assert "constant baseline" in page
-    assert "No interval was computed" in page
+    assert "Intervals [d_max_lo_m, d_max_hi_m] from dmax.csv" in page     # dmax.csv has intervals now
+    assert "compared with the constant (no-information) predictor" in page.lower()
     assert not re.search(r">\s*nan\s*<", page), "a cell prints nan"
 
 
@@ -86,7 +87,8 @@ def test_intervals_are_shown_where_dmax_csv_has_them(swept):
     from colorshift.validation.report import figures as rf
     from colorshift.validation.report.html import _convert, _dmax_summary_table
 
-    rows = [_convert(r) for r in read_csv(swept.dmax_csv)]
+    rows = [{k: v for k, v in _convert(r).items() if k not in ("d_max_lo_m", "d_max_hi_m")}
+            for r in read_csv(swept.dmax_csv)]
     for r in rows:
         r["dmax_lo"], r["dmax_hi"] = 4.25, 6.75
     assert rf.interval_columns(rows) == ("dmax_lo", "dmax_hi")

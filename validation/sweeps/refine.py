@@ -93,10 +93,10 @@ def _at(group: list, key: str, value: float):
 
 
 def refine(spec: SweepSpec, cases: list[Case], done: dict, compute: Callable, *,
-           progress: Callable | None = None) -> list[Case]:
+           progress: Callable | None = None, max_new: int | None = None) -> list[Case]:
     """Run the refinement rounds (module docstring). ``done``: case id -> result rows of every
     finished case (grid and refined; updated); ``compute(case)`` runs one case (or reuses its
-    case file) and returns its rows; ``compute(case, round)``, round 1, 2, ... (the rows'
+    case file) and returns its rows; at most ``max_new`` cases are made (None: no limit); ``compute(case, round)``, round 1, 2, ... (the rows'
     ``refine_round``; grid cases have 0). Returns the refined cases in the order they were made."""
     if spec.dmax_refine_steps <= 0:
         return []
@@ -117,6 +117,8 @@ def refine(spec: SweepSpec, cases: list[Case], done: dict, compute: Callable, *,
                 known.add(c.case_id)
                 givens[c.case_id] = g
                 todo.append(c)
+        if max_new is not None:
+            todo = todo[:max(0, int(max_new) - len(extra))]
         if not todo:
             break
         if progress is not None:

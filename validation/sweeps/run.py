@@ -164,7 +164,8 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     ``quiet`` hides the progress bar; ``resume=False`` recomputes finished cases; ``estimate``
     replaces the ``estimator`` package (tests, other estimators); ``report`` overrides the
     spec's ``[report] enabled``; ``max_cases`` stops after computing that many new cases (the
-    CSVs then hold what is finished, and a later call resumes). ``out_dir`` must be new, empty or
+    CSVs then hold what is finished, and a later call resumes; refinement cases, made once the
+    grid is done, count against it too). ``out_dir`` must be new, empty or
     an earlier run of the same spec (:func:`colorshift.files.claim_run_folder`); ``overwrite``
     replaces any other folder. Damaged case files (hash, layout) are recomputed.
     """
@@ -260,7 +261,8 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
                     bar.update(1)
                 return rows
 
-            extra = refine(spec, cases, done, step, progress=more)
+            budget = None if max_cases is None else max(0, int(max_cases) - len(todo))
+            extra = refine(spec, cases, done, step, progress=more, max_new=budget)
     finally:
         if bar is not None:
             bar.close()

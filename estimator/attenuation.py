@@ -107,6 +107,18 @@ def _digest(arr) -> str:
 
 
 _TABLE_CACHE: dict = {}
+_TABLE_FIELDS = ("wavelength_nm", "attenuation_per_m", "absorption_per_m", "transmittance",
+                 "sensitivity", "sun_irradiance_w_m2_nm", "sun_direction", "sky_radiance_w_m2_sr_nm",
+                 "sky_theta_rad", "sky_weights")
+
+
+def _spectral_digest(prior: OpticsPrior) -> str:
+    """SHA-1 of the prior's fields the tables are made of (and its description, which they copy)."""
+    h = hashlib.sha1()
+    for name in _TABLE_FIELDS:
+        h.update(name.encode() + np.ascontiguousarray(getattr(prior, name), dtype=float).tobytes())
+    h.update(json.dumps([prior.sun_water_angle_rad, prior.description], sort_keys=True).encode())
+    return h.hexdigest()
 
 
 def spectral_tables(prior: OpticsPrior, *, reflectance=None, attenuation: str = "beam",
@@ -125,7 +137,9 @@ def spectral_tables(prior: OpticsPrior, *, reflectance=None, attenuation: str = 
     if rho.shape != (len(grid),) or np.any(~np.isfinite(rho)) or np.any(rho < 0):
         raise InputError(f"reflectance must be {len(grid)} values >= 0 on the prior's grid "
                          f"({grid[0]:g}-{grid[-1]:g} nm)")
-    key = json.dumps([prior.digest, attenuation, _digest(rho), path_max_m, step_m])
+    # Keyed on what the tables read, not on the whole prior: priors that differ only in camera
+    # geometry or exposure (every case of a sweep in one water) share them.
+    key = json.dumps([_spectral_digest(prior), attenuation, _digest(rho), path_max_m, step_m])
     hit = _TABLE_CACHE.get(key)
     if hit is not None:
         return hit
@@ -147,7 +161,7 @@ def spectral_tables(prior: OpticsPrior, *, reflectance=None, attenuation: str = 
     tables = SpectralTables(path, sun, sky, prior.sun_direction, prior.sun_water_angle_rad,
                             prior.sky_theta_rad, prior.sky_weights, prior.has_sun, prior.has_sky,
                             desc)
-    if len(_TABLE_CACHE) > 16:
+    if len(_TABLE_CACHE) > 32:
         _TABLE_CACHE.clear()
     _TABLE_CACHE[key] = tables
     return tables

@@ -149,7 +149,10 @@ def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=N
     if source not in ("auto", "williamson2022", "solonenko2015"):
         source = "auto"
     if water_type is not None and str(water_type) != wtype:
+        # Another type: its own best source (meta's resolved source may not cover it, e.g.
+        # Williamson & Hollins 2022 has no Jerlov I), and none of the old type's parameters.
         wtype, params = str(water_type), {k: v for k, v in params.items() if k == "scattering"}
+        source = "auto"
     custom = {k: v for k, v in params.items() if k in CUSTOM_DEFAULTS} if wtype == "custom" else {}
     kwargs = {}
     for key, given in (("temperature_c", temperature_c), ("salinity_psu", salinity_psu)):

@@ -105,10 +105,16 @@ def default_backend(methods=()) -> EstimatorBackend:
     plugins = {m: fn for m in methods if (fn := resolve_method(m)) is not None}
     known = tuple(dict.fromkeys(base + tuple(m for m in methods if m in builtin_methods()) + tuple(plugins)))
 
-    def fn(method, unfiltered, filtered, meta=None, **options):
+    def fn(method, unfiltered, filtered, meta=None, prior=None, **options):
+        # prior: a sweep's named prior ([priors.NAME], colorshift.validation.mismatch), else exact
         if method in plugins:
-            prior = prior_from_meta(meta) if meta is not None else None
+            if prior is None:
+                prior = prior_from_meta(meta) if meta is not None else None
             return plugins[method](unfiltered, filtered, prior=prior, **options)
+        if prior is not None:
+            needs = method != "thesis" or options.get("coefficients") == "corrected"
+            return colorshift.estimator.estimate(method, unfiltered, filtered,
+                                                 prior=prior if needs else None, **options)
         return estimate_pair(method, unfiltered, filtered, meta, **options)
 
     return EstimatorBackend(fn, known, "estimator" + (" + plug-ins " + ", ".join(plugins) if plugins else ""))

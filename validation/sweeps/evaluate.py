@@ -66,24 +66,55 @@ def _spearman_within(ps: np.ndarray, g: np.ndarray, truth: dict, mask: np.ndarra
     return total / weight if weight else NAN
 
 
-def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
-                    method: str) -> tuple[dict, list]:
-    """One row of results, and the estimator's result for every realisation, for one method.
+def _named_priors(spec: SweepSpec, data: CaseData, prior_name: str, method: str) -> tuple[list, dict]:
+    """The prior of ``[priors.prior_name]`` for each realisation, and what was done. A calibrated
+    prior is fitted once, on the first realisation (the user's first frame), and kept."""
+    from colorshift.validation.mismatch import build_prior
 
-    An :class:`InputError` from the estimator (e.g. a black filtered image) is recorded in the
-    row's ``status`` with NaN metrics, which D_max counts as a failure; a result that breaks the
-    ``EstimateResult`` interface is an error that stops the sweep.
+    named = spec.priors[prior_name]
+    if named.calibrated:
+        u, f = _inputs(data, data.realisations[0], spec.estimator_input)
+        opts = {k: v for k, v in spec.estimator_options.get("beer-lambert", {}).items()
+                if k in ("normal", "min_snr", "attenuation", "depth_hint_m")}
+        prior, info = build_prior(named, data.realisations[0].meta, unfiltered=u, filtered=f,
+                                  truth=data.truth, method_options=opts)
+        return [prior] * len(data.realisations), info
+    out = [build_prior(named, real.meta) for real in data.realisations]
+    return [p for p, _ in out], out[0][1]
+
+
+def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
+                    method: str, prior_name: str | None = None) -> tuple[dict, list]:
+    """One row of results, and the estimator's result for every realisation, for one method
+    (with the named prior ``[priors.prior_name]`` where given, else the exact one).
+
+    An :class:`InputError` from the estimator (e.g. a black filtered image) or from building the
+    named prior is recorded in the row's ``status`` with NaN metrics, which D_max counts as a
+    failure; a result that breaks the ``EstimateResult`` interface is an error that stops the sweep.
     """
     opts = spec.estimator_options.get(method, {})
     shape = np.shape(data.truth["range"])
     results = []
-    for real in data.realisations:
-        u, f = _inputs(data, real, spec.estimator_input)
+    priors, prior_info = [None] * len(data.realisations), {}
+    if prior_name is not None:
+        prior_info = {"prior": prior_name}
         try:
-            res = backend.estimate(method, u, f, meta=real.meta, **opts)
+            priors, info = _named_priors(spec, data, prior_name, method)
+            prior_info.update(info)
         except InputError as exc:
             return {"quantity": "", "primary": "", "truth": "", "align": "", "sense": "",
-                    "coverage": 0.0, **_nan_row(0, f"estimator error: {exc}"),
+                    "coverage": 0.0, **prior_info, **_nan_row(0, f"prior error: {exc}"),
+                    **_resolution(spec, data, [], None)}, []
+    for real, prior in zip(data.realisations, priors):
+        u, f = _inputs(data, real, spec.estimator_input)
+        try:
+            if prior is None:
+                res = backend.estimate(method, u, f, meta=real.meta, **opts)
+            else:
+                res = backend.estimate(method, u, f, meta=real.meta, prior=prior, **opts)
+        except InputError as exc:
+            return {"quantity": "", "primary": "", "truth": "", "align": "", "sense": "",
+                    "coverage": 0.0, **prior_info, **_nan_row(0, f"estimator error: {exc}"),
                     **_resolution(spec, data, [], None)}, []
         _check_result(res, method, shape)
         results.append(res)
@@ -96,7 +127,7 @@ def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
     pred = np.asarray(res0.maps[res0.primary], float)
     mask = truth_valid & np.asarray(res0.valid, bool)
     row = {"quantity": res0.quantity, "primary": res0.primary, "truth": truth_key, "align": align,
-           "sense": int(res0.sense), "status": "ok",
+           "sense": int(res0.sense), "status": "ok", **prior_info,
            "coverage": float(mask.sum() / max(1, truth_valid.sum()))}
     if mask.sum() < spec.min_valid_pixels:
         row.update(_nan_row(mask.sum(), f"too few valid pixels ({int(mask.sum())} < "

@@ -107,6 +107,9 @@ def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
              "methods": list(spec.methods), "estimator": spec.estimator_options,
              "estimator_input": spec.estimator_input, "relative_truth": spec.relative_truth,
              "align": spec.align, "min_valid_pixels": spec.min_valid_pixels}
+    if spec.priors:       # only then: the ids of sweeps without [priors] are unchanged
+        from colorshift.validation.mismatch import describe
+        ident["priors"] = describe(spec.priors)
     return Case(index=index, case_id=seeds.content_label(_canonical(ident)), seed=case_seed, values=values,
                 scene=scene)
 

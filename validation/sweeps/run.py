@@ -179,6 +179,8 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
     for m in spec.estimator_options:
         check_choice(m, methods, name="method of an [colorshift.estimator.METHOD] table")
     cases = expand(spec)
+    prior_names = list(spec.priors) or [None]            # [priors.NAME]: every method once per prior
+    expected = [m for m in methods for _ in prior_names]
     claim_run_folder(out, command="validate", key=spec.spec_hash, overwrite=overwrite,
                      inputs=[spec.path] if getattr(spec, "path", None) else [],
                      legacy=lambda d: _legacy_run(d, spec.spec_hash))
@@ -192,14 +194,15 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
         "runner": runner.name, "grid_axes": list(spec.grid), "dmax_setting": list(spec.dmax_setting),
         "dmax_criteria": [list(c) for c in spec.dmax_criteria], "dmax_path": spec.dmax_path,
         "dmax_fit": spec.dmax_fit, "dmax_aggregate": spec.dmax_aggregate,
-        "relative_truth": spec.relative_truth, "noise_realisations": spec.noise_realisations})
+        "relative_truth": spec.relative_truth, "noise_realisations": spec.noise_realisations,
+        **({"priors": list(spec.priors)} if spec.priors else {})})
     samples = _choose_samples(spec, cases)
     done: dict[str, list] = {}
     damaged = []
     if resume:
         for c in cases:
             path = out / "cases" / f"{c.case_id}.json"
-            rows = _load_case_file(path, c, methods)
+            rows = _load_case_file(path, c, expected)
             if rows is None and path.exists():
                 damaged.append(path.name)
             if rows is not None and (c.case_id not in samples
@@ -226,10 +229,11 @@ def run_sweep(spec_path, out_dir, *, quiet: bool = False, resume: bool = True,
                       **case_columns(data)}
             rows, per_method = [], {}
             for m in methods:
-                row, results = evaluate_method(spec, data, backend, m)
-                rows.append({**common, "method": m, **row})
-                if results:
-                    per_method[m] = results[0]
+                for p in prior_names:
+                    row, results = evaluate_method(spec, data, backend, m, p)
+                    rows.append({**common, "method": m, **row})
+                    if results and m not in per_method:      # the samples: the first prior's
+                        per_method[m] = results[0]
             if c.case_id in samples:
                 _write_sample(out / "samples" / f"{c.case_id}.npz", c, data, per_method)
             t_case = time.perf_counter() - t_start

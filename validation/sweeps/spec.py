@@ -23,7 +23,7 @@ from colorshift.validation.cases.scene import CASE_KEYS, check_key, flatten
 TOP_KEYS = ("name", "description", "fast", "seed", "methods", "noise_realisations",
             "resolution_block_px", "relative_truth",
             "align", "estimator_input", "min_valid_pixels", "grid", "case", "waters", "isp",
-            "estimator", "dmax", "report", "render", "reference")
+            "estimator", "dmax", "report", "render", "reference", "priors")
 RENDER_KEYS = ("spp", "integrator")
 WATER_KEYS = tuple(SCENE_SCHEMA["water"])     # a [waters.NAME] table takes the scene's [water] keys
 DMAX_KEYS = ("criteria", "setting", "path", "aggregate", "fit")
@@ -90,6 +90,7 @@ class SweepSpec:
     render_integrator: str = "beer-lambert"
     reference: str | None = None
     raw: dict = field(repr=False, default_factory=dict)
+    priors: dict = field(default_factory=dict)     # [priors.NAME] (colorshift.validation.mismatch)
 
     @property
     def reference_path(self) -> Path | None:
@@ -209,12 +210,19 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                 raise InputError(f"[dmax] threshold for {crit.name} must be a number, not {thr!r}")
             criteria.append((crit.name, float(thr)))
         criteria = tuple(criteria)
+    from colorshift.validation.mismatch import check_against_waters, parse_priors
+
+    priors = parse_priors(raw.get("priors"))
+    if priors:
+        names = grid.get("water", [case.get("water", "IB")])
+        check_against_waters(priors, [waters.get(n, {}).get("type", n) for n in names])
+    prior_axis = ("prior",) if priors else ()
     setting = dm.get("setting")
     if setting is None:
-        setting = tuple(a for a in grid if a not in PATH_AXES) + ("method",)
+        setting = tuple(a for a in grid if a not in PATH_AXES) + ("method",) + prior_axis
     else:
         _expect(setting, list, "[dmax] setting")
-        _unknown(setting, CASE_KEYS + tuple(a for a in grid if a not in CASE_KEYS) + ("method",),
+        _unknown(setting, CASE_KEYS + tuple(a for a in grid if a not in CASE_KEYS) + ("method",) + prior_axis,
                  "[dmax] setting")
         setting = tuple(setting)
     dpath = check_choice(dm.get("path", "depth_plus_range_m"), ("depth_plus_range_m", "true_path_median_m"),
@@ -260,7 +268,7 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
                      dmax_path=dpath, dmax_aggregate=agg, dmax_fit=dfit, report_enabled=rep_enabled,
                      report_samples=tuple(flatten(s, "") for s in samples), report_max_samples=max_samples,
                      render_spp=render_spp, render_integrator=render_integrator, reference=reference,
-                     raw=raw)
+                     raw=raw, priors=priors)
     from colorshift.validation.sweeps.grid import expand
 
     expand(spec)       # every case checked before anything runs

@@ -6,8 +6,9 @@ from colorshift.cli.demo import demo
 from colorshift.cli.doctor import doctor
 from colorshift.cli.estimate import estimate
 from colorshift.cli.evaluate import evaluate
+from colorshift.cli.filter_search import filter_search
 from colorshift.cli.optics import optics
 from colorshift.cli.render import render
 from colorshift.cli.validate import validate
 
-COMMANDS = [optics, render, estimate, validate, evaluate, demo, dataset, bench, doctor]
+COMMANDS = [optics, render, estimate, validate, evaluate, filter_search, demo, dataset, bench, doctor]

@@ -51,7 +51,7 @@ def read_rgb_csv(path: Path, *, what: str, columns=CHANNELS, lo=0.0, hi=None) ->
     """Read ``wavelength_nm`` plus ``columns`` from a CSV; every problem is one clear error."""
     try:
         with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
+            rows = list(csv.DictReader(line for line in f if not line.startswith("#")))   # provenance lines
     except OSError as exc:
         raise InputError(f"cannot read {what} file {path}: {exc.strerror or exc}") from None
     need = ("wavelength_nm",) + tuple(columns)

@@ -35,6 +35,8 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 
+from pathlib import Path
+
 import numpy as np
 
 from colorshift.errors import InputError
@@ -130,7 +132,25 @@ def filter_from_meta(meta):
         filters = [filters]
     if not isinstance(filters, (list, tuple)) or not filters:
         raise InputError("meta['filters'] must be a non-empty list of filter names")
-    return lens_filter(str(filters[0]))
+    return lens_filter(_filter_source(meta, str(filters[0])))
+
+
+def _filter_source(meta, name: str) -> str:
+    """A filter's registry name, or the CSV it came from: a render names a CSV filter by its file's
+    stem, and its resolved scene (meta['scene']['camera']['filters']) keeps the path."""
+    from colorshift.sim.camera.filters import FILTERS
+
+    if name in FILTERS or name.lower().endswith(".csv"):
+        return name
+    scene = meta.get("scene") if isinstance(meta, Mapping) else None
+    cam = scene.get("camera") if isinstance(scene, Mapping) else None
+    listed = cam.get("filters") if isinstance(cam, Mapping) else None
+    base = str((scene.get("scene") or {}).get("base_dir") or "") if isinstance(scene, Mapping) else ""
+    for entry in listed if isinstance(listed, (list, tuple)) else ():
+        p = Path(str(entry))
+        if p.suffix.lower() == ".csv" and p.stem == name:
+            return str(p if p.is_absolute() or p.exists() or not base else Path(base) / p)
+    return name
 
 
 def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=None):

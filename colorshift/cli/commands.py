@@ -8,8 +8,10 @@ from colorshift.cli.estimate import estimate
 from colorshift.cli.evaluate import evaluate
 from colorshift.cli.gallery import gallery
 from colorshift.cli.materials import materials
+from colorshift.cli.filter_search import filter_search
 from colorshift.cli.optics import optics
 from colorshift.cli.render import render
 from colorshift.cli.validate import validate
 
-COMMANDS = [optics, materials, render, estimate, validate, evaluate, demo, gallery, dataset, bench, doctor]
+COMMANDS = [optics, materials, render, estimate, validate, evaluate, filter_search, demo, gallery, dataset,
+            bench, doctor]

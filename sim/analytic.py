@@ -17,6 +17,19 @@ With a scattering water body the same formulas give the directly transmitted lig
 in both exponentials, no in-scattered light, no blur): exact for b = 0, the reference for the
 renderer's clear-water tests, and a fast approximation for studies.
 
+Where it holds (measured, not assumed): light at depth in scattering water follows the diffuse
+attenuation Kd(l), not c(l)/cos(theta_w). :func:`beam_attenuation_depth_limit_m` gives the depth
+to which exp(-c z / cos theta_w) stays within a tolerance (default 5 %) of E_d(z) from full
+radiative transfer (:mod:`colorshift.sim.water.kd_monte_carlo`, which agrees with volpathmis
+rendered through the irradiance probe, tests/sim/test_kd.py). With the Jerlov types as
+calibrated, at 450 / 550 / 650 nm that depth is metres only in pure water and type I; in III it
+is centimetres and in 3C a few millimetres (the README's table), so the analytic model is a
+clear-water model: studies of II, III and the coastal types must be rendered with full transport
+(``volpathmis`` or the default integrator), and the analytic model of those types is a
+"beam-only" bound, not an image of that water. A diffuse-light term (Kd instead of c along the
+sun path) was not added: a wall's irradiance in turbid water comes from the whole diffuse light
+field, not a beam attenuated by Kd, and no single exponent reproduces it for every orientation.
+
 Two evaluation methods give the same numbers: ``"table"`` (default) looks the spectral integrals
 up as functions of path length (:mod:`colorshift.sim.path_tables`); ``"direct"`` integrates over the 1 nm
 grid per pixel, and is kept to check the first.
@@ -148,3 +161,19 @@ def linear_images(geometry: PixelGeometry, reflectance: np.ndarray, water: Water
             radiance = rho[mat[p]] / np.pi * e * np.exp(-np.outer(r[p], c))
             out[p] = np.einsum("ikl,nl->nik", W, radiance)
     return {name: out[:, i, :].reshape(shape + (3,)) for i, name in enumerate(responses.image_names)}
+
+
+def beam_attenuation_depth_limit_m(water: WaterBody, *, wavelengths_nm=(450.0, 550.0, 650.0),
+                                   tolerance: float = 0.05, sun_zenith_deg: float = 30.0,
+                                   photons: int = 10000) -> dict[float, float]:
+    """Depth (m) to which the model's sun-path attenuation exp(-c z / mu_w) is within ``tolerance``
+    of E_d(z) by full transport, exp(-Kd z): z = -ln(1 - tolerance) / (c / mu_w - Kd), per
+    wavelength (inf where c / mu_w <= Kd). Kd from the seeded plane-parallel Monte Carlo."""
+    from colorshift.sim.water.kd_monte_carlo import KD_REFRACTIVE_INDEX, kd_monte_carlo
+
+    mu_w = float(np.sqrt(1 - (np.sin(np.radians(sun_zenith_deg)) / KD_REFRACTIVE_INDEX) ** 2))
+    out = {}
+    for est in kd_monte_carlo(water, wavelengths_nm, sun_zenith_deg=sun_zenith_deg, photons=photons, batches=4):
+        excess = float(water.c(est.wavelength_nm)) / mu_w - est.kd_per_m
+        out[float(est.wavelength_nm)] = float("inf") if excess <= 0 else float(-np.log(1 - tolerance) / excess)
+    return out

@@ -149,7 +149,7 @@ def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=N
     if source not in ("auto", "williamson2022", "solonenko2015"):
         source = "auto"
     if water_type is not None and str(water_type) != wtype:
-        wtype, params = str(water_type), {k: v for k, v in params.items() if k == "scattering"}
+        wtype, params = str(water_type), {k: v for k, v in params.items() if k in ("scattering", "kd_calibration")}
     custom = {k: v for k, v in params.items() if k in CUSTOM_DEFAULTS} if wtype == "custom" else {}
     kwargs = {}
     for key, given in (("temperature_c", temperature_c), ("salinity_psu", salinity_psu)):
@@ -157,7 +157,13 @@ def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=N
         if value is not None:
             kwargs[key] = float(value)
     scattering = bool(params.get("scattering", w.get("scattering", True)))
-    return water_body(wtype, source=source, scattering=scattering, **kwargs, **custom)
+    # images made before the Jerlov Kd calibration carry no kd_calibration: they had none
+    calibration = str(params.get("kd_calibration", "none"))
+    if calibration not in ("jerlov1976", "none"):
+        calibration = "none"
+    if calibration == "jerlov1976":
+        source = "auto"   # the calibration was fitted for the automatic source choice
+    return water_body(wtype, source=source, scattering=scattering, kd_calibration=calibration, **kwargs, **custom)
 
 
 def illumination_from_meta(meta):

@@ -78,7 +78,8 @@ def _water(spec_water: dict) -> WaterBody:
     if w["phase"] == "fournier-forand" and w["backscatter_fraction"] is not None:
         phase_kw["backscatter_fraction"] = w["backscatter_fraction"]
     return water_body(w["type"], temperature_c=w["temperature_c"], salinity_psu=w["salinity_psu"],
-                      source=w["source"], phase=w["phase"], scattering=w["scattering"], **phase_kw, **custom)
+                      source=w["source"], phase=w["phase"], scattering=w["scattering"],
+                      kd_calibration=w["kd_calibration"], **phase_kw, **custom)
 
 
 def _relative_to(base_dir: str, name):

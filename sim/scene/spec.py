@@ -52,6 +52,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "salinity_psu": Key("float", 35.0, "Practical salinity, PSU (0 = fresh pure water).", 0.0, 42.0),
         "source": Key("str", "auto", "Jerlov data set: auto, williamson2022, solonenko2015.",
                       choices=("auto", "williamson2022", "solonenko2015")),
+        "kd_calibration": Key("str", "jerlov1976", "Jerlov types with source auto: jerlov1976 adds the fitted "
+                              "absorption correction that makes Kd by radiative transfer Jerlov's (1976) "
+                              "Table XXVII; none keeps the source's IOPs as published. Ignored for pure/custom.",
+                              choices=("jerlov1976", "none")),
         "scattering": Key("bool", True, "false switches scattering off (b = 0): the analytic model's exact case."),
         "phase": Key("str", "fournier-forand", "Particle phase function: fournier-forand, henyey-greenstein, petzold.",
                      choices=("fournier-forand", "henyey-greenstein", "petzold")),

@@ -118,15 +118,20 @@ class WaterBody:
 def water_body(water_type: str = "pure", *, temperature_c: float = 20.0,
                salinity_psu: float = 35.0, source: str = "auto", phase: str = "fournier-forand",
                phase_g: float | None = None, backscatter_fraction: float | None = None,
-               scattering: bool = True, **custom) -> WaterBody:
+               scattering: bool = True, kd_calibration: str = "jerlov1976", **custom) -> WaterBody:
     """Build the water body ``water_type`` at ``temperature_c`` (C) and ``salinity_psu`` (PSU).
 
     ``custom`` keyword arguments (only for ``water_type="custom"``): see :data:`CUSTOM_DEFAULTS`.
     ``source`` picks the Jerlov data set (``auto``, ``williamson2022``, ``solonenko2015``).
     ``phase`` and its parameter (``phase_g`` or ``backscatter_fraction``) set the particle phase
-    function. ``scattering=False`` returns the same water with b = 0.
+    function. ``scattering=False`` returns the same water with b = 0. ``kd_calibration``
+    (``jerlov1976`` or ``none``) applies, to a Jerlov type with ``source="auto"``, the absorption
+    correction that makes its Kd Jerlov's (:mod:`colorshift.sim.water.jerlov_kd`).
     """
     check_choice(water_type, WATER_TYPES, name="water type")
+    from colorshift.sim.water.jerlov_kd import KD_CALIBRATIONS
+
+    check_choice(kd_calibration, KD_CALIBRATIONS, name="kd_calibration")
     t = check_temperature_c(temperature_c)
     s = check_salinity_psu(salinity_psu)
     wl = GRID_NM
@@ -184,6 +189,32 @@ def water_body(water_type: str = "pure", *, temperature_c: float = 20.0,
         citations.append(jc.citation)
         notes.extend(jc.notes)
         src = jc.source
+        a_x = _kd_calibrated(a_x, a_w, wl, water_type, source, src, kd_calibration, params, citations, notes)
     body = WaterBody(water_type, t, s, wl, a_w + a_x, b_w, b_p, particle_phase, src,
                      tuple(citations), tuple(notes), params)
     return body if scattering else body.without_scattering()
+
+
+def _kd_calibrated(a_x, a_w, wl, water_type, source, src, kd_calibration, params, citations, notes):
+    """Constituent absorption with the Jerlov Kd calibration added, if it applies."""
+    params["kd_calibration"] = "none"
+    if kd_calibration != "jerlov1976":
+        return a_x
+    if source != "auto":
+        notes.append(f"kd_calibration: not applied (it was fitted for source = 'auto', not {source!r})")
+        return a_x
+    from colorshift.sim.water.jerlov_kd import absorption_correction
+
+    da, fitted_for = absorption_correction(water_type, wl)
+    if fitted_for != src:
+        notes.append(f"kd_calibration: not applied (fitted for {fitted_for}, the source is {src})")
+        return a_x
+    a_x = np.maximum(a_x + da, -0.98 * a_w)
+    params["kd_calibration"] = "jerlov1976"
+    citations.append("Jerlov (1976) Marine Optics, Table XXVII (the Kd calibration, "
+                     "sim/data/jerlov_kd_calibration.csv)")
+    below = wl[(a_x < 0) & (wl >= 400) & (wl <= 750)]
+    notes.append("kd_calibration jerlov1976: absorption corrected so that Kd by radiative transfer matches "
+                 "Jerlov (1976) Table XXVII" + (f"; a is below pure water's at {below.min():g}-{below.max():g} nm"
+                                                if len(below) else ""))
+    return a_x

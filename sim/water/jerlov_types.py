@@ -3,8 +3,12 @@
 The IOPs come from the ``jerlov`` package: Williamson & Hollins (2022), Appl. Opt. 61, 9951,
 DOI 10.1364/AO.470464 (measured; types IB, II, III, 1C, 3C, 5C; 300-800 nm) and Solonenko &
 Mobley (2015), Appl. Opt. 54, 5392, DOI 10.1364/AO.54.005392 (inverted from Kd; all ten types;
-300-700 nm every 25 nm). ``source="auto"`` takes the measured set where it covers the type and
-Solonenko & Mobley otherwise (I, IA, 7C, 9C).
+300-700 nm every 25 nm). ``source="auto"`` picks per type the set whose Kd, computed from it by
+radiative transfer (:mod:`colorshift.sim.water.kd_monte_carlo`), is closer to Jerlov's own Kd
+(rms log ratio over 400-700 nm, before calibration; :mod:`colorshift.sim.water.jerlov_kd`):
+Williamson & Hollins for II, III, 1C, 3C, 5C (rms 0.07-0.36 against 0.20-0.36 for Solonenko &
+Mobley, who have no a for 3C and 5C), Solonenko & Mobley for I, IA, 7C, 9C (the only set) and
+IB (0.12 against 0.17: Williamson & Hollins's IB has a(450) above Jerlov's Kd(450)).
 
 A type's a and b are pure water plus what is in it. We keep what is in it and add our own pure
 sea water (:mod:`colorshift.sim.water.pure_water`, :mod:`colorshift.sim.water.seawater_scattering`) at the requested
@@ -37,6 +41,9 @@ from colorshift.sim.water.pure_water import absorption_22c_per_m, smith_baker_19
 JERLOV_TYPES = ("I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C")
 SOURCES = ("auto", "williamson2022", "solonenko2015")
 _MEASURED = ("IB", "II", "III", "1C", "3C", "5C")
+#: what source="auto" takes (module docstring says why)
+AUTO_SOURCE = {t: ("williamson2022" if t in ("II", "III", "1C", "3C", "5C") else "solonenko2015")
+               for t in JERLOV_TYPES}
 CONSTITUENT_ABSORPTION_END_NM = 720.0
 
 
@@ -83,7 +90,7 @@ def resolve_source(water_type: str, source: str = "auto") -> str:
     check_choice(water_type, JERLOV_TYPES, name="Jerlov water type")
     check_choice(source, SOURCES, name="Jerlov source")
     if source == "auto":
-        return "williamson2022" if water_type in _MEASURED else "solonenko2015"
+        return AUTO_SOURCE[water_type]
     return source
 
 

@@ -181,14 +181,16 @@ def test_overrides_change_only_what_they_name():
     assert blind.description["overrides"] == {"exposure_known": False}
 
 
-@pytest.mark.parametrize("override", [dict(water_type="IA"), dict(filter_shift_nm=10.0)],
-                         ids=["jerlov-one-class-off", "filter-edge-plus-10nm"])
+@pytest.mark.parametrize("override", [dict(water_type="IB"), dict(filter_shift_nm=10.0)],
+                         ids=["jerlov-two-classes-off", "filter-edge-plus-10nm"])
 def test_a_wrong_prior_spoils_the_estimate_by_what_its_model_predicts(override):
     """Negative control. On a noise-free slanted plane in Jerlov I water the exact prior
     recovers the red channel's path to ~3 cm RMS (its own model error: the sky's path taken at
-    the camera's depth). A wrong prior (Jerlov IA, one class off; or the filter's edge 10 nm to
+    the camera's depth). A wrong prior (Jerlov IB, two classes off; or the filter's edge 10 nm to
     the red) shifts it by what the two models predict: the path whose *wrong* model log ratio
-    equals the *exact* model's at the median true path, minus that path (+0.12 m and -2.24 m).
+    equals the *exact* model's at the median true path, minus that path. (With the types
+    calibrated to Jerlov's Kd, I and IA differ by about 2 % in red Kd, a shift of 3 cm, the
+    exact prior's own error here: IA is no longer a visible mismatch on this case.)
     Asserted: that prediction exceeds 3x the exact prior's RMS error, the observed shift matches
     it within 10 %, and the RMS error grows by more than half of it."""
     p = pair(**SLANTED)

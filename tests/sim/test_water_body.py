@@ -35,7 +35,7 @@ def test_williamson_constituents_are_the_published_decomposition():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         published = jerlov.water("IB").a(wl) - jerlov.pure_water_absorption(wl)
-    jc = jerlov_types.jerlov_constituents("IB", wl)
+    jc = jerlov_types.jerlov_constituents("IB", wl, source="williamson2022")
     assert np.allclose(jc.absorption_per_m, np.clip(published, 0, None), atol=1e-9)
 
 
@@ -49,7 +49,8 @@ def test_jerlov_totals_close_to_published(wt):
         warnings.simplefilter("ignore")
         ref = jerlov.water(wt)
         wl = np.array([450.0, 500.0, 550.0, 600.0, 650.0])
-        ours = water_body(wt, temperature_c=22.0, salinity_psu=0.0)
+        ours = water_body(wt, temperature_c=22.0, salinity_psu=0.0, source="williamson2022",
+                          kd_calibration="none")
         assert np.allclose(ours.a(wl), ref.a(wl), rtol=0.12, atol=0.004)
         assert np.allclose(ours.b(wl), ref.b(wl), rtol=0.02)
 
@@ -60,7 +61,7 @@ def test_solonenko_types_match_published_where_constituents_are_positive():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ref = jerlov.water("9C", "solonenko2015")
-    w = water_body("9C", temperature_c=22.0, salinity_psu=0.0)
+    w = water_body("9C", temperature_c=22.0, salinity_psu=0.0, kd_calibration="none")
     for wl in (400.0, 450.0, 500.0, 550.0, 600.0):
         assert w.a(wl) == pytest.approx(ref.a(wl), rel=1e-6)
 

@@ -17,7 +17,23 @@ def test_optics_json(run_cli):
     assert [r["wavelength_nm"] for r in rows] == [440, 510, 620]
     for r in rows:
         assert r["c_per_m"] == pytest.approx(r["a_per_m"] + r["b_per_m"])
-    assert data["water"]["source"] == "williamson2022"
+    # IB comes from Solonenko & Mobley: its Kd is closer to Jerlov's (sim/water/jerlov_types.py)
+    assert data["water"]["source"] == "solonenko2015"
+    assert data["water"]["parameters"]["kd_calibration"] == "jerlov1976"
+
+
+def test_optics_kd_prints_model_beside_jerlov(run_cli):
+    code, out, err = run_cli("optics", "--water", "III", "--kd", "--kd-photons", "2000", "--format", "json")
+    assert code == 0, err
+    rows = json.loads(out)["kd"]
+    assert [r["wavelength_nm"] for r in rows] == list(range(400, 701, 25))
+    for r in rows:
+        assert r["ratio"] == pytest.approx(r["kd_per_m"] / r["kd_jerlov_per_m"])
+        assert 0.8 < r["ratio"] < 1.2
+    code, out, err = run_cli("optics", "--water", "III", "--kd", "--kd-photons", "2000")
+    assert code == 0 and "kd_jerlov" in out
+    code, out, err = run_cli("optics", "--water", "III", "--kd-calibration", "fitted")
+    assert code == 2 and "kd-calibration" in err
 
 
 def test_optics_table_pure(run_cli):

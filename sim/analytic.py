@@ -22,8 +22,9 @@ attenuation Kd(l), not c(l)/cos(theta_w). :func:`beam_attenuation_depth_limit_m`
 to which exp(-c z / cos theta_w) stays within a tolerance (default 5 %) of E_d(z) from full
 radiative transfer (:mod:`colorshift.sim.water.kd_monte_carlo`, which agrees with volpathmis
 rendered through the irradiance probe, tests/sim/test_kd.py). With the Jerlov types as
-calibrated, at 450 / 550 / 650 nm that depth is metres only in pure water and type I; in III it
-is centimetres and in 3C a few millimetres (the README's table), so the analytic model is a
+calibrated (sun at 30 deg, 450 / 550 / 650 nm) that depth is 30 / 130 / inf m in pure sea
+water, 29 / inf / 12 m in I, 11 / 16 / 9 m in IA, 0.8-1.1 m in IB, 0.26-0.31 m in II, 0.16-0.19
+m in III, 7-8 cm in 3C and 1-2 cm in 9C (the README's table), so the analytic model is a
 clear-water model: studies of II, III and the coastal types must be rendered with full transport
 (``volpathmis`` or the default integrator), and the analytic model of those types is a
 "beam-only" bound, not an image of that water. A diffuse-light term (Kd instead of c along the

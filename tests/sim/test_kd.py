@@ -226,8 +226,9 @@ def test_probe_with_the_analytic_integrator_gives_the_clear_water_kd(tmp_path):
 @pytest.mark.slow
 def test_kd_by_rendering_volpathmis_matches_the_independent_monte_carlo(tmp_path):
     """3C (turbid: Kd is far below c), sky light, narrow bands at 650/550/450 nm, 1 m and 4 m.
-    volpathmis must agree with the independent Monte Carlo; beer-lambert (single scattering,
-    light attenuated by about c) must not - the negative control."""
+    volpathmis (and full-transport, where that integrator exists) must agree with the independent
+    Monte Carlo; beer-lambert (single scattering, light attenuated by about c) must not - the
+    negative control."""
     from colorshift.sim.render.kd_probe import kd_by_rendering
 
     base = _probe_base(tmp_path, {"type": "3C"})
@@ -236,6 +237,12 @@ def test_kd_by_rendering_volpathmis_matches_the_independent_monte_carlo(tmp_path
     vp = kd_by_rendering(base, integrator="volpathmis", depths_m=depths, spp=256, seeds=4)
     z = (vp.kd_per_m - ref) / np.hypot(vp.sigma_per_m, ref_sigma)
     assert np.all(np.abs(z) < Z_MAX), (vp.kd_per_m, vp.sigma_per_m, ref, ref_sigma)
+    from colorshift.sim.scene.spec import INTEGRATORS
+
+    if "full-transport" in INTEGRATORS:   # the transport branch's integrator, once merged
+        ft = kd_by_rendering(base, integrator="full-transport", depths_m=depths, spp=64, seeds=4)
+        z_ft = (ft.kd_per_m - ref) / np.hypot(ft.sigma_per_m, ref_sigma)
+        assert np.all(np.abs(z_ft) < Z_MAX), (ft.kd_per_m, ft.sigma_per_m, ref, ref_sigma)
     bl = kd_by_rendering(base, integrator="beer-lambert", depths_m=depths, spp=64, seeds=4)
     z_bl = (bl.kd_per_m - ref) / np.hypot(bl.sigma_per_m, ref_sigma)
     assert np.all(np.abs(z_bl) > Z_MAX), (bl.kd_per_m, ref)

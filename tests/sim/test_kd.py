@@ -226,17 +226,19 @@ def test_probe_with_the_analytic_integrator_gives_the_clear_water_kd(tmp_path):
 @pytest.mark.slow
 def test_kd_by_rendering_volpathmis_matches_the_independent_monte_carlo(tmp_path):
     """3C (turbid: Kd is far below c), sky light, narrow bands at 650/550/450 nm, 1 m and 4 m.
-    volpathmis (and full-transport, where that integrator exists) must agree with the independent
-    Monte Carlo; beer-lambert (single scattering, light attenuated by about c) must not - the
+    volpath, volpathmis (and full-transport, where that integrator exists) must agree with the
+    independent Monte Carlo (volpathmis here with Z about +2 in every channel: see the README,
+    it is 4 % high in a smooth-phase test water where volpath agrees); beer-lambert (single scattering, light attenuated by about c) must not - the
     negative control."""
     from colorshift.sim.render.kd_probe import kd_by_rendering
 
     base = _probe_base(tmp_path, {"type": "3C"})
     depths = (1.0, 4.0)
     ref, ref_sigma = _independent_kd(base, depths)
-    vp = kd_by_rendering(base, integrator="volpathmis", depths_m=depths, spp=256, seeds=4)
-    z = (vp.kd_per_m - ref) / np.hypot(vp.sigma_per_m, ref_sigma)
-    assert np.all(np.abs(z) < Z_MAX), (vp.kd_per_m, vp.sigma_per_m, ref, ref_sigma)
+    for integrator in ("volpath", "volpathmis"):
+        vp = kd_by_rendering(base, integrator=integrator, depths_m=depths, spp=256, seeds=4)
+        z = (vp.kd_per_m - ref) / np.hypot(vp.sigma_per_m, ref_sigma)
+        assert np.all(np.abs(z) < Z_MAX), (integrator, vp.kd_per_m, vp.sigma_per_m, ref, ref_sigma)
     from colorshift.sim.scene.spec import INTEGRATORS
 
     if "full-transport" in INTEGRATORS:   # the transport branch's integrator, once merged

@@ -170,8 +170,9 @@ def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=N
         source = "auto"
     if water_type is not None and str(water_type) != wtype:
         # Another type: its own best source (meta's resolved source may not cover it, e.g.
-        # Williamson & Hollins 2022 has no Jerlov I), and none of the old type's parameters.
-        wtype, params = str(water_type), {k: v for k, v in params.items() if k == "scattering"}
+        # Williamson & Hollins 2022 has no Jerlov I), and none of the old type's parameters
+        # but the scattering model and the Kd-calibration choice.
+        wtype, params = str(water_type), {k: v for k, v in params.items() if k in ("scattering", "kd_calibration")}
         source = "auto"
     custom = {k: v for k, v in params.items() if k in CUSTOM_DEFAULTS} if wtype == "custom" else {}
     kwargs = {}
@@ -180,7 +181,13 @@ def water_from_meta(meta, *, water_type=None, temperature_c=None, salinity_psu=N
         if value is not None:
             kwargs[key] = float(value)
     scattering = bool(params.get("scattering", w.get("scattering", True)))
-    return water_body(wtype, source=source, scattering=scattering, **kwargs, **custom)
+    # images made before the Jerlov Kd calibration carry no kd_calibration: they had none
+    calibration = str(params.get("kd_calibration", "none"))
+    if calibration not in ("jerlov1976", "none"):
+        calibration = "none"
+    if calibration == "jerlov1976":
+        source = "auto"   # the calibration was fitted for the automatic source choice
+    return water_body(wtype, source=source, scattering=scattering, kd_calibration=calibration, **kwargs, **custom)
 
 
 def illumination_from_meta(meta):

@@ -6,7 +6,9 @@ in :mod:`colorshift.sim.render.render` plus the float32 results and the processe
 ``pixels x channels x 36`` bytes. Dr.Jit's wavefront of one pass holds each sample's state
 (about ``WAVEFRONT_BYTES_PER_SAMPLE``; a measured order of magnitude for the LLVM backend, not a
 bound). The number of samples (pixels x spp) sets the time: about 1e7 per second per CPU core
-for ``beer-lambert``.
+for ``beer-lambert``. ``full-transport`` keeps per sample its throughput and two radiances on every
+wavelength node of its quadrature (64 at most, about 200 floats): its passes are smaller
+(``SAMPLES_PER_PASS_BY_INTEGRATOR``) and its wavefront bytes larger.
 
 The defaults (8 GiB, 2^32 samples) are raised with ``colorshift render --max-memory-gib`` /
 ``--max-samples`` or the environment variables ``COLORSHIFT_MAX_MEMORY_GIB`` /
@@ -29,6 +31,9 @@ WAVEFRONT_BYTES_PER_SAMPLE = 160
 _GT_CHANNELS = 11 + 1
 #: Samples (pixels x spp) per pass when ``render.passes = 0`` (colorshift.sim.render.render).
 SAMPLES_PER_PASS = 8_000_000
+#: Integrators whose per-sample state is larger than the default's (see the module docstring).
+SAMPLES_PER_PASS_BY_INTEGRATOR = {"full-transport": 1_000_000}
+WAVEFRONT_BYTES_BY_INTEGRATOR = {"full-transport": 1024}
 DEFAULT_MAX_MEMORY_GIB = 8.0
 DEFAULT_MAX_SAMPLES = 2 ** 32
 
@@ -53,9 +58,16 @@ def render_cost(spec: dict) -> Cost:
     spp = 1 if settings["integrator"] == "analytic" else int(settings["spp"])
     samples = pixels * spp
     per_pass = samples if settings["passes"] <= 0 else math.ceil(samples / max(1, int(settings["passes"])))
-    per_pass = min(samples, max(per_pass if settings["passes"] > 0 else SAMPLES_PER_PASS, pixels))
-    memory = pixels * channels * BYTES_PER_PIXEL_CHANNEL + per_pass * WAVEFRONT_BYTES_PER_SAMPLE
+    integrator = settings["integrator"]
+    per_pass = min(samples, max(per_pass if settings["passes"] > 0 else samples_per_pass(integrator), pixels))
+    memory = (pixels * channels * BYTES_PER_PIXEL_CHANNEL
+              + per_pass * WAVEFRONT_BYTES_BY_INTEGRATOR.get(integrator, WAVEFRONT_BYTES_PER_SAMPLE))
     return Cost(pixels=pixels, channels=channels, samples=samples, memory_bytes=int(memory))
+
+
+def samples_per_pass(integrator: str) -> int:
+    """Samples per pass of ``integrator`` when ``render.passes = 0``."""
+    return SAMPLES_PER_PASS_BY_INTEGRATOR.get(integrator, SAMPLES_PER_PASS)
 
 
 def _env_number(name: str, default: float) -> float:

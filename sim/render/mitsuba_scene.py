@@ -4,7 +4,7 @@
   material's spectrum (1 nm, 360-830 nm).
 * Camera: a pinhole ``perspective`` sensor at the camera pose; ``hdrfilm`` with a box filter,
   one luminance channel (unused) plus the integrator's AOVs.
-* ``beer-lambert``: nothing else. The water, sun and sky live in the integrator's tables.
+* ``beer-lambert`` and ``full-transport``: nothing else. The water, sun and sky live in the integrator's tables.
 * ``volpath``/``volpathmis`` (docs/design.md section 4): the water is a ``homogeneous`` medium with
   sigma_t = c(l) and albedo = b(l)/c(l) over 360-830 nm and a tabulated phase function, inside
   a large box with a ``null`` BSDF whose top face is the flat surface z = 0; the camera sits in
@@ -99,6 +99,9 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
                                     "sky_samples": int(spec["render"]["sky_samples"]),
                                     "object_scattering": float(spec["render"]["object_scattering"]),
                                     "interreflection": bool(spec["render"]["interreflection"])}
+    elif integrator == "full-transport":
+        scene_dict["integrator"] = {"type": "colorshift_full_transport", "channel_count": n_channels,
+                                    "max_depth": int(spec["render"]["max_depth"])}
     elif volumetric:
         scene_dict["integrator"] = {"type": "colorshift_channels", "channel_count": n_channels,
                                     "inner": {"type": integrator, "max_depth": int(spec["render"]["max_depth"])}}
@@ -141,6 +144,15 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
     if integrator == "beer-lambert":
         tables = light_tables(r)
         scene.integrator().configure(consts, tables, sun=r.illumination.has_sun, sky=r.illumination.has_sky)
+    elif integrator == "full-transport":
+        from colorshift.sim.render import quadrature
+
+        scene.integrator().configure(consts, quadrature=quadrature.for_scene(r),
+                                     attenuation_per_m=r.water.attenuation_per_m,
+                                     scattering_per_m=r.water.scattering_per_m if r.water.scatters else
+                                     np.zeros_like(r.water.attenuation_per_m),
+                                     reflectance=r.reflectance, phase_per_sr=phase_table(r),
+                                     sun=r.illumination.has_sun, sky=r.illumination.has_sky)
     else:
         from colorshift.sim.spectral import trapezoid_weights
 

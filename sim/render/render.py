@@ -18,7 +18,7 @@ import numpy as np
 from colorshift.sim.scene.resolve import ResolvedScene
 from colorshift.sim.render.integrators.common import GROUND_TRUTH
 
-from colorshift.sim.render.budget import SAMPLES_PER_PASS  # noqa: E402  (one definition, no Dr.Jit import)
+from colorshift.sim.render.budget import samples_per_pass  # noqa: E402  (one definition, no Dr.Jit import)
 
 
 @dataclass(frozen=True, eq=False)
@@ -34,10 +34,10 @@ class RenderResult:
     timings_s: dict[str, float]
 
 
-def pass_plan(width: int, height: int, spp: int, passes: int = 0) -> list[int]:
+def pass_plan(width: int, height: int, spp: int, passes: int = 0, integrator: str = "") -> list[int]:
     """Equal passes (each spp a divisor of ``spp``) so Mitsuba compiles one kernel."""
     if passes <= 0:
-        passes = max(1, math.ceil(width * height * spp / SAMPLES_PER_PASS))
+        passes = max(1, math.ceil(width * height * spp / samples_per_pass(integrator)))
     passes = min(passes, spp)
     per = next(d for d in range(math.ceil(spp / passes), spp + 1) if spp % d == 0)
     return [per] * (spp // per)
@@ -74,7 +74,8 @@ class Renderer:
         self.integrator = integrator or resolved.spec["render"]["integrator"]
         self.variant = use_variant(resolved.spec["render"]["variant"])
         pose = resolved.pose
-        self._plan_for = lambda spp: pass_plan(pose.width, pose.height, spp, resolved.spec["render"]["passes"])
+        self._plan_for = lambda spp: pass_plan(pose.width, pose.height, spp, resolved.spec["render"]["passes"],
+                                               self.integrator)
         self.scene = self.n_channels = None
         if self.integrator != "analytic":    # the analytic integrator builds its own ray-cast scene
             plan = self._plan_for(int(resolved.spec["render"]["spp"]))
@@ -83,6 +84,7 @@ class Renderer:
         self.build_s = time.perf_counter() - t0
 
     def render(self, *, spp: int | None = None, seed: int | None = None, progress: bool = True) -> RenderResult:
+        import drjit as dr
         import mitsuba as mi
         from tqdm import tqdm
 
@@ -99,7 +101,11 @@ class Renderer:
         bar = tqdm(total=spp, unit="spp", desc="render", delay=1.0, disable=not progress, leave=False)
         t1 = time.perf_counter()
         for k, n in enumerate(plan):
-            img = np.array(mi.render(self.scene, spp=n, seed=int(seeds[k])), dtype=np.float64)
+            # An opaque seed: the same values as the int, but Dr.Jit's kernels do not change with
+            # it, so every pass after the first reuses the compiled kernels (a literal seed
+            # recompiled them for every pass, seconds each).
+            seed_k = dr.opaque(mi.UInt32, int(seeds[k]))
+            img = np.array(mi.render(self.scene, spp=n, seed=seed_k), dtype=np.float64)
             total = img * n if total is None else total + img * n
             bar.update(n)
         bar.close()

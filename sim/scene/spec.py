@@ -36,7 +36,7 @@ class Key:
 
 REQUIRED = object()
 #: render.integrator: the Monte-Carlo integrators, then the closed-form one.
-INTEGRATORS = ("beer-lambert", "volpath", "volpathmis", "analytic")
+INTEGRATORS = ("full-transport", "beer-lambert", "volpath", "volpathmis", "analytic")
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "scene": {
@@ -120,8 +120,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "render": {
         "spp": Key("int", 16, "Samples per pixel.", 1, 1 << 20),
         "seed": Key("int", 0, "Seed of the Monte-Carlo sampler: same seed, same images.", 0, 2**31 - 1),
-        "integrator": Key("str", "beer-lambert", "beer-lambert (analytic transmittance, single scattering), "
-                          "volpath or volpathmis (Mitsuba's multiple scattering), or analytic (the closed-form "
+        "integrator": Key("str", "full-transport", "full-transport (the default: every light path, any number of "
+                          "scattering events and reflections, path-traced with the spectrum on a fixed wavelength "
+                          "quadrature, no wavelength sampled), beer-lambert (analytic transmittance, at most one "
+                          "scattering event and one interreflection: faster, darker in turbid water), "
+                          "volpath or volpathmis (Mitsuba's multiple scattering, wavelengths sampled), or analytic (the closed-form "
                           "model of colorshift.sim.analytic at one ray per pixel centre through the same meshes: "
                           "direct sun and sky light only, no shadows, no scattered light, no anti-aliasing; "
                           "deterministic, spp and seed unused; what sweeps with fast = true use).",
@@ -129,7 +132,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "variant": Key("str", "auto", "Mitsuba variant: auto, llvm_ad_spectral, cuda_ad_spectral (scalar_spectral is refused: "
                        "the integrators need a vectorised backend).",
                        choices=("auto", "llvm_ad_spectral", "cuda_ad_spectral", "scalar_spectral")),
-        "max_depth": Key("int", 64, "volpath/volpathmis: longest path (bounces + scattering events).", 1, 4096),
+        "max_depth": Key("int", 64, "full-transport, volpath, volpathmis: longest path in segments (Mitsuba's "
+                         "count: 2 = direct light only, 3 = one more bounce or scattering event).", 1, 4096),
         "sky_samples": Key("int", 1, "beer-lambert: sky directions per sample.", 1, 64),
         "object_scattering": Key("float", 0.25, "beer-lambert: fraction of samples (Russian roulette) that "
                                  "estimate light scattered once on its way to or from an object; 0 leaves it "

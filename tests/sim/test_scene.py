@@ -45,7 +45,7 @@ def test_thesis_cases_are_the_five_of_the_thesis():
 
 def test_defaults_are_filled_and_overrides_apply():
     spec = check_scene_dict(_minimal())
-    assert spec["render"]["integrator"] == "beer-lambert" and spec["isp"]["bit_depth"] == 8
+    assert spec["render"]["integrator"] == "full-transport" and spec["isp"]["bit_depth"] == 8
     raw = _minimal()
     for text in ("camera.depth_m=7.5", 'objects.0.material="grey18"', 'camera.filters=["flip4-deep"]',
                  "render.spp=3", "water.type=IB"):
@@ -90,7 +90,7 @@ def test_user_mesh(tmp_path):
     (lambda s: s["camera"].update(range_m=-2.0), "range to the target must be > 0"),
     (lambda s: s.update(render={"spp": 0}), r"render.spp = 0 is outside the allowed range"),
     (lambda s: s.update(render={"spp": -4}), r"render.spp = -4 is outside"),
-    (lambda s: s.update(render={"integrator": "path"}), "choose one of: beer-lambert"),
+    (lambda s: s.update(render={"integrator": "path"}), "choose one of: full-transport"),
     (lambda s: s["objects"][0].update(kind="cube"), "is not a kind"),
     (lambda s: s["objects"][0].update(sise_m=[1, 1]), "did you mean 'size_m'"),
     (lambda s: s.update(water={"temperature_c": 50}), "water.temperature_c = 50 is outside"),

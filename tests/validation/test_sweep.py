@@ -225,7 +225,7 @@ def test_fast_and_rendered_cases_are_one_scene():
     strip = lambda s: {k: v for k, v in s.items() if k != "render"}
     assert strip(fast.scene) == strip(rendered.scene)
     assert fast.seed == rendered.seed and fast.values == rendered.values
-    assert rendered.scene["render"]["integrator"] == "beer-lambert"
+    assert rendered.scene["render"]["integrator"] == "full-transport"
     a, b = resolve(fast.scene), resolve(rendered.scene)
     assert len(a.meshes) == len(b.meshes)
     for ma, mb in zip(a.meshes, b.meshes):

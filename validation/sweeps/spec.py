@@ -87,7 +87,7 @@ class SweepSpec:
     report_samples: tuple
     report_max_samples: int
     render_spp: int = 16
-    render_integrator: str = "beer-lambert"
+    render_integrator: str = "full-transport"
     reference: str | None = None
     raw: dict = field(repr=False, default_factory=dict)
 
@@ -227,8 +227,9 @@ def parse_spec(raw: Mapping, *, name: str = "sweep", path: Path | None = None) -
     render_spp = _expect(rend.get("spp", 16), int, "[render] spp")
     if not 1 <= render_spp <= 65536:
         raise InputError(f"[render] spp must be from 1 to 65536, not {render_spp}")
-    render_integrator = check_choice(rend.get("integrator", "beer-lambert"),
-                                     ("beer-lambert", "volpath", "volpathmis"), name="[render] integrator")
+    render_integrator = check_choice(rend.get("integrator", "full-transport"),
+                                     ("full-transport", "beer-lambert", "volpath", "volpathmis"),
+                                     name="[render] integrator")
     if fast and rend:
         raise InputError("[render] applies to rendered sweeps (fast = false), not to fast = true")
 

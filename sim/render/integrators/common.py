@@ -124,3 +124,40 @@ def ground_truth(ray, si, sid, hit, consts: SceneConstants):
     return [t, dr.select(hit, dr.dot(offset, consts.forward), 0.0), depth, sun_path, sun_path + t,
             dr.select(hit, n.x, 0.0), dr.select(hit, n.y, 0.0), dr.select(hit, n.z, 0.0),
             obj, mat, dr.select(hit, 1.0, 0.0), obj * obj]
+
+
+class BinnedPhase:
+    """The water's phase function as ``bins`` equal bins of cos(theta) in [-1, 1] holding bin
+    averages (:func:`colorshift.sim.render.light_tables.phase_table`), evaluated and sampled as
+    such: sampling draws a bin by its mass and cos(theta) uniformly inside it, so phase / pdf is
+    exactly 1."""
+
+    def __init__(self, phase_per_sr: np.ndarray):
+        table = np.asarray(phase_per_sr, dtype=np.float32)
+        self.bins = len(table)
+        self.table = mi.Float(table)
+        self.distribution = mi.DiscreteDistribution(mi.Float(table * (2.0 / self.bins)))
+
+    def eval(self, cos_theta, active):
+        i = dr.minimum(mi.UInt32(dr.floor((cos_theta + 1.0) * (0.5 * self.bins))), self.bins - 1)
+        return dr.gather(mi.Float, self.table, i, active)
+
+    def sample(self, axis, u1, u2):
+        """A direction w with cos(w, axis) drawn from the phase function (weight 1)."""
+        index, u_rest, _ = self.distribution.sample_reuse_pmf(u1)
+        mu = -1.0 + (mi.Float(index) + u_rest) * (2.0 / self.bins)
+        sin_t = dr.safe_sqrt(1.0 - mu * mu)
+        phi = 2 * dr.pi * u2
+        return mi.Frame3f(axis).to_world(mi.Vector3f(sin_t * dr.cos(phi), sin_t * dr.sin(phi), mu))
+
+
+def segment_end(scene, ray, active, consts: SceneConstants, far: float):
+    """The next object along a ray in water: (si, sid, hit, t_end, up). ``t_end`` is the distance
+    to that object, or to the surface z = 0 for a ray that rises, or ``far``; ``hit`` is true only
+    for an object before the surface (the water's boundary box, if any, does not count)."""
+    si, sid, hit = primary_hit(scene, ray, active, consts)
+    up = ray.d.z > 0
+    to_surface = dr.select(up, -ray.o.z / dr.maximum(ray.d.z, 1e-9), far)
+    hit &= si.t <= to_surface
+    t_end = dr.minimum(dr.select(hit, si.t, to_surface), far)
+    return si, sid, hit, t_end, up

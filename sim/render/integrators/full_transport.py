@@ -1,0 +1,214 @@
+"""``colorshift_full_transport``: every light path in the water, with no wavelength sampled.
+
+Homogeneous water of attenuation c(l) and scattering b(l) between the flat surface (z = 0, a
+null boundary) and Lambertian (two-sided) objects, lit by the refracted, Fresnel-weighted sun
+(a directional light) and the sky compressed into Snell's window: the scene of ``volpath`` /
+``volpathmis`` (:mod:`colorshift.sim.render.mitsuba_scene`), estimated with any number of
+scattering events and reflections by a path tracer that traces the geometry once and carries
+the path's spectral throughput on the fixed wavelength quadrature of
+:mod:`colorshift.sim.render.quadrature` (N nodes l_i; per node exp(-c_i d), b_i, rho_i):
+
+* **distance sampling** with one rate per path, sigma = min c over the band: a free flight s
+  ~ sigma exp(-sigma s); scattering at s < t_end (next object or surface) is weighted per node
+  by b_i exp(-c_i s) / (sigma exp(-sigma s)), passing to the end of the segment by
+  exp(-c_i t) / exp(-sigma t): exact per node, unbiased for every node;
+* **next-event estimation** to the sun (shadow ray, exp(-c_i depth / cos theta_w)) and to the
+  sky (one direction drawn in Snell's window in proportion to T(theta) n^2 sin(theta), with its
+  shadow ray) at every vertex, on objects (rho_i / pi cos) and in the water (the phase
+  function). Paths that leave through the surface after the camera ray add nothing (their sky
+  light is what next-event estimation counted); the camera ray itself sees the window;
+* **continuation**: cosine-weighted from objects (weight rho_i), from the water by the phase
+  function (weight 1: the binned 550 nm mixture of :func:`light_tables.phase_table`, sampled as
+  bins);
+* **Russian roulette** from ``rr_depth`` vertices on, survival min(max_i beta_i, 0.95), weight
+  1 / survival (unbiased); ``max_depth`` as Mitsuba counts it (2 = direct light only).
+
+Each source's radiance is summed per node over the path's vertices and folded into the sensor
+channels at the end, value_k = sum_s sum_i Q_ski L_si (the quadrature's weights, the source
+spectrum inside them). The throughput is kept as amp_i (products of b_i and rho_i), the camera
+side's length in water and a scalar weight, so each vertex costs one exponential per node and
+source. The
+sampler only ever draws geometry: no seed or sample of the render touches a wavelength, so the
+images have no spectral noise (``tests/sim/test_full_transport.py`` shows that changing the
+rays' wavelengths changes no output). The outputs are the channel AOVs and the ground truth of
+:data:`common.GROUND_TRUTH`; the spectrum output is 0.
+
+The loop runs in Dr.Jit's evaluated (wavefront) style, one kernel per vertex, until no lane is
+alive or ``max_depth`` is reached.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, BinnedPhase, SceneConstants,
+                                                      ground_truth, primary_hit, segment_end)
+
+RR_DEPTH = 3
+RR_MAX_SURVIVAL = 0.95
+
+
+class FullTransportIntegrator(mi.SamplingIntegrator):
+    def __init__(self, props):
+        super().__init__(props)
+        self.channel_count = props.get("channel_count", 3)
+        self.max_depth = int(props.get("max_depth", 64))
+        self.rr_depth = int(props.get("rr_depth", RR_DEPTH))
+        self.ready = False
+
+    def configure(self, consts: SceneConstants, *, quadrature, attenuation_per_m, scattering_per_m, reflectance,
+                  phase_per_sr, sun: bool, sky: bool):
+        """Hand over the scene's spectra (on GRID_NM; sampled here at the quadrature's nodes)."""
+        q = quadrature
+        if q.weights.shape[1] != self.channel_count:
+            raise ValueError("channel count of the quadrature and the integrator differ")
+        self.consts = consts
+        self.n = q.n_nodes
+        self.c = [float(x) for x in q.at_nodes(attenuation_per_m)]
+        self.b = [float(x) for x in q.at_nodes(scattering_per_m)]
+        self.rho = mi.Float(np.ascontiguousarray(q.at_nodes(reflectance), dtype=np.float32).ravel())
+        self.use_sun, self.use_sky = bool(sun), bool(sky)
+        # Weights per source, in the order the quadrature folded them (sun first when lit).
+        w = [np.asarray(x, dtype=float) for x in q.weights]
+        self.q_sun = w.pop(0) if self.use_sun else None
+        self.q_sky = w.pop(0) if self.use_sky else None
+        self.scatters = any(x > 0 for x in self.b)
+        self.phase = BinnedPhase(phase_per_sr)
+        self.rate = float(min(self.c))
+        self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
+        self.ready = True
+
+    def aov_names(self):
+        return ([f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
+                + [f"gt_{g}" for g in SAMPLE_CHANNELS])
+
+    def _fold(self, acc, weights, radiance):
+        """acc_k += sum_i Q_ki * radiance_i (Q as literals)."""
+        for k in range(self.channel_count):
+            row = weights[k]
+            v = acc[k]
+            for i in range(self.n):
+                if row[i] != 0.0:
+                    v = dr.fma(radiance[i], float(row[i]), v)
+            acc[k] = v
+
+    def _nee(self, lights, scene, sampler, x, on_object, si, n, d, state, rho, active):
+        """Sun and sky at a vertex x (object: normal n facing the viewer; water: phase towards
+        -d), added to the per-node radiance of each source."""
+        c = self.consts
+        amp, path, weight = state
+        depth = dr.maximum(-x.z, 0.0)
+        node = [dr.select(on_object, rho[i] * amp[i], amp[i]) for i in range(self.n)]
+        for source, radiance in lights.items():
+            if source == "sun":
+                omega, inv_pdf, factor = c.to_sun, mi.Float(1.0), mi.Float(1.0)
+            else:
+                omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
+                factor = c.sky_factor(omega.z)
+            ok = active & (inv_pdf > 0)
+            cos_n = dr.dot(n, omega)
+            ok &= ~on_object | (cos_n > 0)
+            ray_obj = si.spawn_ray(omega)
+            shadow = mi.Ray3f(dr.select(on_object, ray_obj.o, x), omega)
+            ok &= ~scene.ray_test(shadow, ok)
+            ph = self.phase.eval(dr.dot(-omega, -d), ok & ~on_object)
+            geom = dr.select(on_object, cos_n * dr.inv_pi, ph)
+            w = dr.select(ok, geom * factor * inv_pdf * weight, 0.0)
+            length = depth / dr.maximum(omega.z, 1e-6)
+            for i in range(self.n):
+                # exp(-c_i (path + length)) / exp(-rate path): the camera side's transmittance
+                # over its sampling probability (no overflow: c_i >= rate).
+                e = dr.exp(dr.fma(-(self.c[i] - self.rate), path, -self.c[i] * length))
+                radiance[i] = dr.fma(node[i] * e, w, radiance[i])
+
+    def sample(self, scene, sampler, ray, medium=None, active=True):
+        if not self.ready:
+            raise RuntimeError("colorshift_full_transport used before configure()")
+        c = self.consts
+        active = mi.Bool(active)
+        si0, sid0, hit0 = primary_hit(scene, ray, active, c)
+        gt = ground_truth(ray, si0, sid0, hit0, c)
+        acc = [mi.Float(0.0) for _ in range(self.channel_count)]
+        # Per-node throughput beta_i = amp_i exp(-(c_i - rate) path) weight: amp_i the product
+        # of b_i and rho_i, path the camera side's length in water, weight the scalar rest
+        # (1 / rate per scattering event, 1 / survival of Russian roulette).
+        amp = [mi.Float(1.0) for _ in range(self.n)]
+        path, weight = mi.Float(0.0), mi.Float(1.0)
+        lights = {}
+        if self.q_sun is not None:
+            lights["sun"] = [mi.Float(0.0) for _ in range(self.n)]
+        if self.q_sky is not None:
+            lights["sky"] = [mi.Float(0.0) for _ in range(self.n)]
+        cur = mi.Ray3f(ray.o, ray.d)
+        alive = mi.Bool(active)
+        # Vertex k (1-based) lights its path with k + 1 segments: allowed while k + 1 <= max_depth.
+        for depth in range(max(self.max_depth - 1, 1)):
+            si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.far)
+            if self.scatters:
+                u = sampler.next_1d(alive)
+                s = -dr.log(1.0 - u) / self.rate
+                in_water = alive & (s < t_end)
+            else:
+                s = mi.Float(0.0)
+                in_water = mi.Bool(False)
+            on_object = alive & ~in_water & hit
+            seg = dr.select(in_water, s, t_end)
+            path = dr.select(alive, path + seg, path)
+            weight = dr.select(in_water, weight * (1.0 / self.rate), weight)
+            for i in range(self.n):
+                if self.b[i] != 1.0:
+                    amp[i] = dr.select(in_water, amp[i] * self.b[i], amp[i])
+            if depth == 0 and self.q_sky is not None:
+                # The window seen along the camera ray (not scattered, not blocked).
+                window = alive & ~in_water & ~hit & up & (t_end < self.far)
+                fac = dr.select(window, c.sky_factor(cur.d.z), 0.0)
+                sky = lights["sky"]
+                for i in range(self.n):
+                    sky[i] = fac * dr.exp(-(self.c[i] - self.rate) * path)
+            if self.max_depth < 2:
+                break
+            vertex = in_water | on_object
+            x = cur.o + seg * cur.d
+            n = si.sh_frame.n
+            n = dr.select(dr.dot(n, cur.d) > 0, -n, n)
+            mat = dr.gather(mi.UInt32, c.material_of_shape, sid, on_object)
+            rho = [dr.gather(mi.Float, self.rho, mat * self.n + i, on_object) for i in range(self.n)]
+            x = dr.select(on_object, si.p, x)
+            self._nee(lights, scene, sampler, x, on_object, si, n, cur.d, (amp, path, weight), rho, vertex)
+            if depth + 2 >= self.max_depth:
+                break
+            # Continue: cosine-weighted from objects, by the phase function in the water.
+            u2 = sampler.next_2d(vertex)
+            d_obj = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
+            d_water = self.phase.sample(cur.d, u2.x, u2.y)
+            d_new = dr.select(on_object, d_obj, d_water)
+            for i in range(self.n):
+                amp[i] = dr.select(on_object, amp[i] * rho[i], amp[i])
+            if depth + 1 >= self.rr_depth:
+                # Survival from a bound of max_i beta_i (exp(-(c_i - rate) path) <= 1): any
+                # survival probability keeps the estimate unbiased.
+                m = amp[0]
+                for i in range(1, self.n):
+                    m = dr.maximum(m, amp[i])
+                q = dr.minimum(m * weight, RR_MAX_SURVIVAL)
+                survive = sampler.next_1d(vertex) < q
+                weight = weight * dr.select(q > 0, 1.0 / q, 0.0)
+                vertex &= survive
+            origin = dr.select(on_object, si.spawn_ray(d_new).o, x)
+            cur = mi.Ray3f(origin, d_new)
+            alive = vertex
+            sampler.schedule_state()
+            dr.eval(lights, amp, path, weight, cur, alive)
+            if not dr.any(alive):
+                break
+        if self.q_sun is not None:
+            self._fold(acc, self.q_sun, lights["sun"])
+        if self.q_sky is not None:
+            self._fold(acc, self.q_sky, lights["sky"])
+        return mi.Spectrum(0.0), active, acc + gt
+
+    def to_string(self):
+        return (f"FullTransportIntegrator[channels={self.channel_count}, nodes={getattr(self, 'n', '?')}, "
+                f"max_depth={self.max_depth}, rr_depth={self.rr_depth}]")

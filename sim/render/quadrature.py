@@ -1,0 +1,156 @@
+"""A fixed wavelength quadrature for the ``full-transport`` integrator (no wavelength sampled).
+
+A path's spectral radiance at the camera is L(l) = A(l) exp(-c(l) P): A is the product of its
+source spectrum (refracted sun E_w or sky L_sky), one b(l) per scattering event and one
+rho_m(l) per reflection, P its total length in water. A sensor channel k (camera channel x
+filter) is the integral sum_l W_k(l) L(l) over the 1 nm grid (W: :mod:`colorshift.sim.camera.response`
+weights, quadrature weights included). The integrator evaluates L only at N nodes l_i and forms
+
+    value_k = sum_i Q_ki L(l_i),      Q_ki = sum_l W_k(l) phi_i(l)
+
+with phi_i the hat functions of the nodes (piecewise-linear interpolation of L between nodes),
+so every channel is a fixed linear combination of N per-node radiances and the noise is only
+geometric. The source spectrum is not interpolated: every path has exactly one source, so the
+integrator keeps one set of node radiances per source (sun, sky) and the source's spectrum is
+folded into that source's weights, Q_ski = sum_l W_k(l) E_s(l) phi_i(l), exactly on the 1 nm grid
+(daylight spectra have the most structure of all the factors). exp(-c P) varies fastest where c(l) does (590-620 nm and the red tail), so the nodes
+are not uniform: starting from ``START_NODES`` uniform nodes over the band, the interval with the
+largest interpolation error is split (at its midpoint on the 1 nm grid) until the relative error
+of every test integral is below ``tolerance`` or ``max_nodes`` is reached. The test integrals
+are the path types the integrator meets: source in {sun, sky} x b^m (m = 0, 1, 2) x
+{1, rho_m} for every material, at path lengths 0..P_max (P_max = min(6.9 / min c,
+``MAX_PATH_M``), where light has fallen to 1e-3), counted where the exact integral is at least
+``FLOOR`` of its value at P = 0. :class:`Quadrature` reports the error it reached
+(``max_relative_error``); ``tests/sim/test_full_transport.py`` checks it independently on other
+path lengths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from colorshift.sim.spectral import GRID_NM
+
+START_NODES = 12
+MAX_NODES = 64
+TOLERANCE = 1e-3
+MAX_PATH_M = 40.0
+FLOOR = 1e-3
+PATH_SAMPLES = 21
+
+
+@dataclass(frozen=True, eq=False)
+class Quadrature:
+    wavelength_nm: np.ndarray        # (N,) node wavelengths, on the 1 nm grid
+    index: np.ndarray                # (N,) indices of the nodes into GRID_NM
+    weights: np.ndarray              # (n_sources, C, N) Q_ski
+    max_relative_error: float        # over the test integrals (module docstring)
+    max_path_m: float                # P_max of the test integrals
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.index)
+
+    def at_nodes(self, spectrum: np.ndarray) -> np.ndarray:
+        """A spectrum on GRID_NM (last axis) sampled at the nodes."""
+        return np.asarray(spectrum, dtype=float)[..., self.index]
+
+
+def hat_matrix(index: np.ndarray, n_grid: int) -> np.ndarray:
+    """(n_grid, N): phi_i at every grid point (0 outside the nodes' span)."""
+    index = np.sort(np.asarray(index))
+    phi = np.zeros((n_grid, len(index)))
+    grid = np.arange(n_grid, dtype=float)
+    for i, x in enumerate(index):
+        y = np.zeros(len(index))
+        y[i] = 1.0
+        inside = (grid >= index[0]) & (grid <= index[-1])
+        phi[inside, i] = np.interp(grid[inside], index.astype(float), y)
+    return phi
+
+
+def _test_spectra(scattering, reflectance):
+    out = []
+    for m in range(3):
+        base = scattering ** m
+        out.append(base)
+        out.extend(base * rho for rho in reflectance)
+    return np.array(out)
+
+
+def _errors(weights, index, spectra, attenuation, paths, phi):
+    """Relative error (C, S, P) of the node quadrature and the per-interval error indicator."""
+    decay = np.exp(-np.outer(paths, attenuation))                    # (P, l)
+    integrand = spectra[:, None, :] * decay[None, :, :]              # (S, P, l)
+    exact = np.einsum("kl,spl->ksp", weights, integrand)
+    approx_l = integrand[..., index] @ phi.T                         # (S, P, l) interpolated
+    diff = approx_l - integrand
+    err = np.einsum("kl,spl->ksp", weights, diff)
+    scale = np.maximum(exact, 1e-300)
+    counted = exact >= FLOOR * exact[..., :1]
+    rel = np.where(counted, np.abs(err) / scale, 0.0)
+    # Indicator per grid point: worst |W diff| / exact over channels, spectra and paths.
+    inv = np.where(counted, 1.0 / scale, 0.0)                       # (k, S, P)
+    local = np.zeros(diff.shape[-1])
+    for k in range(weights.shape[0]):
+        local = np.maximum(local, (np.abs(diff) * inv[k][..., None]).max(axis=(0, 1)) * weights[k])
+    return rel, local
+
+
+def build(weights: np.ndarray, attenuation_per_m: np.ndarray, scattering_per_m: np.ndarray,
+          reflectance: np.ndarray, sources: np.ndarray, *, tolerance: float = TOLERANCE,
+          max_nodes: int = MAX_NODES, start_nodes: int = START_NODES) -> Quadrature:
+    """The quadrature for channel weights ``weights`` (C, len(GRID_NM)) in this water.
+
+    ``reflectance``: (M, n_l) materials; ``sources``: (n_s, n_l) source spectra (sun, sky), each
+    folded into its own weights (module docstring)."""
+    W0 = np.asarray(weights, dtype=float).reshape(-1, len(GRID_NM))
+    sources = np.asarray(sources, dtype=float).reshape(-1, len(GRID_NM))
+    if len(sources) == 0:
+        sources = np.ones((1, len(GRID_NM)))
+    n_src, n_ch = len(sources), W0.shape[0]
+    W = (sources[:, None, :] * W0[None]).reshape(n_src * n_ch, -1)
+    used = np.flatnonzero(np.any(W != 0, axis=0))
+    lo, hi = int(used[0]), int(used[-1])
+    c = np.asarray(attenuation_per_m, dtype=float)
+    # Work on the used band only.
+    sl = slice(lo, hi + 1)
+    Wb, cb = W[:, sl], c[sl]
+    spectra = _test_spectra(np.asarray(scattering_per_m, float)[sl], np.asarray(reflectance, float)[:, sl])
+    c_min = float(np.min(cb[np.any(Wb > 0, axis=0)]))
+    p_max = float(min(6.9 / max(c_min, 1e-9), MAX_PATH_M))
+    paths = np.linspace(0.0, p_max, PATH_SAMPLES)
+    n_band = hi - lo + 1
+    nodes = sorted(set(np.round(np.linspace(0, n_band - 1, min(start_nodes, n_band))).astype(int).tolist()))
+    while True:
+        idx = np.array(nodes)
+        phi = hat_matrix(idx, n_band)
+        rel, local = _errors(Wb, idx, spectra, cb, paths, phi)
+        worst = float(rel.max())
+        if worst <= tolerance or len(nodes) >= max_nodes:
+            break
+        # Split the interval that holds the largest local error.
+        gaps = [(local[a:b + 1].sum(), a, b) for a, b in zip(nodes[:-1], nodes[1:]) if b - a > 1]
+        if not gaps:
+            break
+        _, a, b = max(gaps)
+        nodes = sorted(set(nodes + [(a + b) // 2]))
+    idx = np.array(nodes)
+    q = (Wb @ hat_matrix(idx, n_band)).reshape(n_src, n_ch, len(idx))
+    return Quadrature(wavelength_nm=GRID_NM[lo + idx].astype(float), index=lo + idx, weights=q,
+                      max_relative_error=worst, max_path_m=p_max)
+
+
+def for_scene(resolved, **kwargs) -> Quadrature:
+    """The quadrature of a resolved scene (its channels, water, materials, sun and sky)."""
+    r = resolved
+    illum = r.illumination
+    sources = []
+    if illum.has_sun:
+        sources.append(illum.sun_underwater_irradiance_w_m2_nm)
+    if illum.has_sky:
+        sources.append(illum.sky_radiance_w_m2_sr_nm)
+    return build(r.responses.weights, r.water.attenuation_per_m, r.water.scattering_per_m, r.reflectance,
+                 np.array(sources) if sources else np.zeros((0, len(GRID_NM))), **kwargs)

@@ -76,7 +76,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.q_sky = w.pop(0) if self.use_sky else None
         self.scatters = any(x > 0 for x in self.b)
         self.phase = BinnedPhase(phase_per_sr)
-        self.rate = float(min(self.c))
+        # Without scattering no distance is sampled: every segment is passed with probability 1.
+        self.rate = float(min(self.c)) if self.scatters else 0.0
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
         self.ready = True
 
@@ -156,7 +157,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             on_object = alive & ~in_water & hit
             seg = dr.select(in_water, s, t_end)
             path = dr.select(alive, path + seg, path)
-            weight = dr.select(in_water, weight * (1.0 / self.rate), weight)
+            if self.scatters:
+                weight = dr.select(in_water, weight * (1.0 / self.rate), weight)
             for i in range(self.n):
                 if self.b[i] != 1.0:
                     amp[i] = dr.select(in_water, amp[i] * self.b[i], amp[i])

@@ -1,0 +1,130 @@
+"""The ``full-transport`` integrator: its wavelength quadrature against the fine grid, agreement
+with the analytic model (no scattering) and with ``volpathmis`` (max_depth 64) on region means,
+no spectral noise, determinism.
+
+Statistical tests as in tests/sim/test_render.py: the standard error of a region mean from K
+renders with different seeds, |Z| < Z_MAX per channel, and a negative control that must fail.
+"""
+
+import numpy as np
+import pytest
+
+from colorshift.sim.scene.resolve import resolve
+from colorshift.sim.scene.spec import load_scene
+from colorshift.sim.spectral import GRID_NM
+
+from test_render import (CLEAR, Z_MAX, _agree, _analytic_block, _block_means, _perturbed_water, _renders,
+                         _scattering_scene, _spec, _z)
+
+THESIS = "scenes/thesis/depth-8.3m_range-2.0m.toml"
+
+
+def _thesis(water, *extra):
+    return resolve(load_scene(THESIS, [f'water.type="{water}"', *extra]))
+
+
+@pytest.mark.parametrize("water", ["pure", "I", "3C", "9C"])
+def test_quadrature_matches_the_fine_grid_on_other_paths_and_products(water):
+    """Independent of the node search: random path lengths (not its test grid), products of two
+    different materials and b^m, sun and sky; relative error of each channel integral < 0.5 %.
+    Negative control: 16 uniform nodes err by more than 1 %."""
+    from colorshift.sim.render import quadrature
+
+    r = _thesis(water)
+    q = quadrature.for_scene(r)
+    assert q.n_nodes <= quadrature.MAX_NODES and q.max_relative_error < 5e-3
+    rng = np.random.default_rng(1)
+    W = r.responses.weights.reshape(-1, len(GRID_NM))
+    c, b, rho = r.water.attenuation_per_m, r.water.scattering_per_m, r.reflectance
+    sources = [r.illumination.sun_underwater_irradiance_w_m2_nm, r.illumination.sky_radiance_w_m2_sr_nm]
+    uniform_idx = np.round(np.linspace(q.index[0], q.index[-1], 16)).astype(int)
+    uniform_phi = quadrature.hat_matrix(uniform_idx - q.index[0], q.index[-1] - q.index[0] + 1)
+    band = slice(q.index[0], q.index[-1] + 1)
+    worst, worst_uniform = 0.0, 0.0
+    for _ in range(40):
+        p = rng.uniform(0.0, q.max_path_m)
+        m = rng.integers(0, 3)
+        a, bb = rng.integers(0, len(rho), 2)
+        amp = b ** m * rho[a] * rho[bb] * np.exp(-c * p)
+        for s, src in enumerate(sources):
+            exact = W @ (src * amp)
+            approx = q.weights[s] @ amp[q.index]
+            uniform = (W[:, band] * src[band]) @ (uniform_phi @ amp[uniform_idx])
+            ok = exact > quadrature.FLOOR * (W @ (src * b ** m * rho[a] * rho[bb]))
+            worst = max(worst, float(np.max(np.abs(approx - exact)[ok] / exact[ok], initial=0.0)))
+            worst_uniform = max(worst_uniform, float(np.max(np.abs(uniform - exact)[ok] / exact[ok], initial=0.0)))
+    assert worst < 5e-3, worst
+    assert worst_uniform > 1e-2, worst_uniform
+
+
+def test_full_transport_matches_the_analytic_model_without_scattering():
+    resolved = resolve(_spec())
+    results = _renders(resolved, "full-transport", 6, 8)
+    blocks = _block_means(results)
+    ref = _analytic_block(results[0])
+    z = _z(blocks, ref)
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    wrong = _analytic_block(results[0], _perturbed_water(resolved.water, 1.04))
+    assert np.any(np.abs(_z(blocks, wrong)) > Z_MAX)
+
+
+def test_no_wavelength_is_sampled():
+    """The integrator's output for a batch of camera rays does not change when only the rays'
+    wavelengths change (Mitsuba's sensor draws them; the integrator never reads them), while a
+    different sampler seed does change it (so the comparison can see a change)."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from colorshift.sim.render import mitsuba_scene
+    from colorshift.sim.render.variants import use_variant
+
+    use_variant("auto")
+    resolved = resolve(_spec(water__type="III", water__scattering=True, camera__width=8, camera__height=6))
+    scene, _ = mitsuba_scene.build(resolved, integrator="full-transport", spp=1, seed=0)
+    integrator, sensor = scene.integrator(), scene.sensors()[0]
+    n = 512
+    uv = mi.Point2f(np.linspace(0.05, 0.95, n), np.linspace(0.9, 0.1, n))
+
+    def run(wavelength_sample, seed):
+        sampler = sensor.sampler().clone()
+        sampler.seed(seed, n)
+        ray, _ = sensor.sample_ray_differential(0.0, mi.Float(wavelength_sample), uv, mi.Point2f(0.5, 0.5))
+        _, _, aovs = integrator.sample(scene, sampler, ray, None, mi.Bool(True))
+        return np.array([np.array(a) for a in aovs])
+
+    a = run(np.full(n, 0.1), 3)
+    b = run(np.linspace(0.0, 1.0, n, endpoint=False), 3)
+    assert not np.array_equal(a[:1], np.zeros_like(a[:1]))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, run(np.full(n, 0.1), 4))
+    dr.sync_thread()
+
+
+def test_same_seed_same_image_and_another_seed_differs():
+    from colorshift.sim.render.render import render
+
+    resolved = resolve(_spec(water__type="3C", water__scattering=True))
+    a = render(resolved, integrator="full-transport", spp=4, progress=False)
+    b = render(resolved, integrator="full-transport", spp=4, progress=False)
+    c = render(resolved, integrator="full-transport", spp=4, seed=9, progress=False)
+    for name in a.linear:
+        assert np.array_equal(a.linear[name], b.linear[name])
+        assert not np.array_equal(a.linear[name], c.linear[name])
+        assert np.all(np.isfinite(a.linear[name])) and np.all(a.linear[name] >= 0)
+
+
+TURBID = {"type": "3C"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("water", [CLEAR, TURBID], ids=["pure", "3C"])
+def test_full_transport_agrees_with_volpathmis(water):
+    """Every path: volpathmis with max_depth 64, a wall and bright sand 1 m below the camera
+    (light bounces between them and scatters many times in 3C). Negative control: full-transport
+    with max_depth 2 (direct light only, a dropped bounce) must fail the same test."""
+    ft = _block_means(_renders(_scattering_scene(water, floor=True, max_depth=64), "full-transport", 6, 64))
+    vp = _block_means(_renders(_scattering_scene(water, floor=True, max_depth=64), "volpathmis", 6, 512))
+    z = _agree(ft, vp)
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    short = _block_means(_renders(_scattering_scene(water, floor=True, max_depth=2), "full-transport", 6, 64))
+    assert np.any(np.abs(_agree(short, vp)) > Z_MAX)

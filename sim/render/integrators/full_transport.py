@@ -116,13 +116,14 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             ok &= ~scene.ray_test(shadow, ok)
             ph = self.phase.eval(dr.dot(-omega, -d), ok & ~on_object)
             geom = dr.select(on_object, cos_n * dr.inv_pi, ph)
-            w = dr.select(ok, geom * factor * inv_pdf * weight, 0.0)
+            w = geom * factor * inv_pdf * weight
             length = depth / dr.maximum(omega.z, 1e-6)
             for i in range(self.n):
                 # exp(-c_i (path + length)) / exp(-rate path): the camera side's transmittance
                 # over its sampling probability (no overflow: c_i >= rate).
                 e = dr.exp(dr.fma(-(self.c[i] - self.rate), path, -self.c[i] * length))
-                radiance[i] = dr.fma(node[i] * e, w, radiance[i])
+                # select, not a zero weight: a lane that is not lit may hold inf or NaN.
+                radiance[i] = dr.select(ok, dr.fma(node[i] * e, w, radiance[i]), radiance[i])
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         if not self.ready:
@@ -133,8 +134,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         gt = ground_truth(ray, si0, sid0, hit0, c)
         acc = [mi.Float(0.0) for _ in range(self.channel_count)]
         # Per-node throughput beta_i = amp_i exp(-(c_i - rate) path) weight: amp_i the product
-        # of b_i and rho_i, path the camera side's length in water, weight the scalar rest
-        # (1 / rate per scattering event, 1 / survival of Russian roulette).
+        # of rho_i and b_i / rate, path the camera side's length in water, weight the scalar
+        # rest (1 / survival of Russian roulette).
         amp = [mi.Float(1.0) for _ in range(self.n)]
         path, weight = mi.Float(0.0), mi.Float(1.0)
         lights = {}
@@ -158,10 +159,9 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             seg = dr.select(in_water, s, t_end)
             path = dr.select(alive, path + seg, path)
             if self.scatters:
-                weight = dr.select(in_water, weight * (1.0 / self.rate), weight)
-            for i in range(self.n):
-                if self.b[i] != 1.0:
-                    amp[i] = dr.select(in_water, amp[i] * self.b[i], amp[i])
+                # b_i / rate, in amp: b_i <= c_i keeps it near 1 (no underflow on long paths).
+                for i in range(self.n):
+                    amp[i] = dr.select(in_water, amp[i] * (self.b[i] / self.rate), amp[i])
             if depth == 0 and self.q_sky is not None:
                 # The window seen along the camera ray (not scattered, not blocked).
                 window = alive & ~in_water & ~hit & up & (t_end < self.far)
@@ -195,9 +195,9 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 for i in range(1, self.n):
                     m = dr.maximum(m, amp[i])
                 q = dr.minimum(m * weight, RR_MAX_SURVIVAL)
-                survive = sampler.next_1d(vertex) < q
-                weight = weight * dr.select(q > 0, 1.0 / q, 0.0)
+                survive = (sampler.next_1d(vertex) < q) & (q > 0)
                 vertex &= survive
+                weight = dr.select(vertex, weight / q, weight)
             origin = dr.select(on_object, si.spawn_ray(d_new).o, x)
             cur = mi.Ray3f(origin, d_new)
             alive = vertex

@@ -16,6 +16,11 @@
 2. The wall time of one 1920 x 1080 pair with ground truth (beer-lambert, 16 spp, all three
    images and every ground-truth channel, files not written), median of 3 (goal <= 30 s).
 
+3. The full-transport benchmarks of :mod:`benchmarks.bench_transport` (converged agreement with
+   volpathmis per region and water type, efficiency against volpathmis in I and 3C, the share of
+   multiply scattered light, a 1920 x 1080 pair against beer-lambert in the same run);
+   ``--skip-transport`` leaves them out, ``--transport-only`` runs only them.
+
 Prints a table and writes bench_render.json to --out. Minutes of CPU; never part of the tests.
 """
 
@@ -158,8 +163,23 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller references and fewer repeats (a smoke run)")
     ap.add_argument("--out", default="out/bench", help="folder for bench_render.json")
+    ap.add_argument("--skip-transport", action="store_true", help="leave out the full-transport benchmarks")
+    ap.add_argument("--transport-only", action="store_true", help="run only the full-transport benchmarks")
     args = ap.parse_args(argv)
     python_ms_before = python_reference_ms()
+    transport = None
+    if not args.skip_transport:
+        from benchmarks import bench_transport
+
+        print("full-transport:")
+        transport = bench_transport.run(quick=args.quick)
+    if args.transport_only:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        result = {"full_transport": transport, "host": {"cpu": _cpu_model(), "python_sum_range_1e6_ms": {
+            "before": python_ms_before, "after": python_reference_ms()}}}
+        (out / "bench_render.json").write_text(json.dumps(result, indent=2))
+        return result
     if args.quick:
         eff = efficiency(width=64, height=36, repeats=2, ref_spp=(512, 1024), spp_bl=32, cache_dir=args.out)
         hd = full_hd_pair(spp=4, repeats=1)
@@ -168,7 +188,7 @@ def main(argv=None):
         hd = full_hd_pair()
     host = {**host_facts(), "cpu": _cpu_model(),
             "python_sum_range_1e6_ms": {"before": python_ms_before, "after": python_reference_ms()}}
-    result = {"efficiency": eff, "full_hd_pair": hd, "host": host}
+    result = {"efficiency": eff, "full_hd_pair": hd, "host": host, "full_transport": transport}
     print()
     print(f"equal-time MSE (relative), {eff['width']}x{eff['height']}, thesis 8.3 m / 2.0 m, Jerlov I:")
     print(f"  beer-lambert {eff['spp_beer_lambert']:>5} spp  {eff['time_s_beer_lambert']:6.2f} s  "

@@ -1,0 +1,191 @@
+"""full-transport benchmarks (part of ``colorshift bench --only render``, see bench_render.py).
+
+1. **Converged agreement** with ``volpathmis`` (max_depth 64, the same binned 550 nm phase
+   table) on region means of the thesis scene 8.3 m / 2.0 m: object (every valid pixel that is
+   not sand), sand and open water (no object), per image and channel, for pure, I, III, 3C, 9C.
+   Each integrator renders two halves with different seeds; the standard error of a region
+   mean is |a - b| / 2 per half pair, combined over both integrators; the figure is the relative
+   difference (goal: within 0.5 %) and its Z.
+2. **Efficiency** 1/(MSE t) against volpathmis in I and 3C: each integrator at a fixed spp,
+   timed, repeated with different seeds; MSE against its own converged reference of part 1 (its
+   variance, from the halves, subtracted), relative to the mean squared signal, averaged over
+   the channels (goals: >= 100 x in I, >= 30 x in 3C).
+3. **Multiple scattering** in I, III, 3C: the image fraction per channel that full-transport
+   has beyond (a) the direct light and light scattered once along the camera ray
+   (full-transport with max_depth = 2) and (b) ``beer-lambert`` (single scattering and one
+   interreflection), 1 - mean(short) / mean(full) over the whole frame.
+4. **A large pair with ground truth** (1920 x 1080 at 16 spp in the full run), full-transport
+   against beer-lambert in the same run (goal: at most 1.5 x).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from pathlib import Path
+
+import numpy as np
+
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "thesis" / "depth-8.3m_range-2.0m.toml"
+
+REGIONS = ("object", "sand", "open water")
+
+
+def resolved_thesis(width, height, extra=()):
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.scene.spec import load_scene
+
+    return resolve(load_scene(SCENE, [f"camera.width={width}", f"camera.height={height}", *extra]))
+
+
+def stack(result):
+    """(images, H, W, 3) float64."""
+    return np.stack([result.linear[n] for n in result.resolved.responses.image_names]).astype(np.float64)
+
+
+def _renderer(resolved, integrator, cache):
+    from colorshift.sim.render.render import Renderer
+
+    key = (id(resolved), integrator)
+    if key not in cache:
+        cache[key] = Renderer(resolved, integrator=integrator)
+    return cache[key]
+
+
+def _run(resolved, integrator, spp, seed, cache):
+    res = _renderer(resolved, integrator, cache).render(spp=spp, seed=seed, progress=False)
+    return res, res.timings_s["render_s"]
+
+
+def region_masks(result):
+    gt = result.ground_truth
+    names = result.resolved.material_names
+    sand = [i for i, n in enumerate(names) if "sand" in str(n)]
+    valid = gt["valid"] > 0.5
+    is_sand = valid & np.isin(np.round(gt["material"]).astype(int), sand)
+    return {"object": valid & ~is_sand, "sand": is_sand, "open water": ~valid & (gt["object_id"] == 0)}
+
+
+def _region_means(img, masks):
+    """(regions, images, 3) means; NaN for an empty region."""
+    out = []
+    for name in REGIONS:
+        m = masks[name]
+        out.append(img[:, m].mean(axis=1) if m.any() else np.full((img.shape[0], 3), np.nan))
+    return np.array(out)
+
+
+def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, spp=(1024, 4096), log=print):
+    """Part 1; also returns the references for part 2."""
+    rows, refs = [], {}
+    for water in waters:
+        r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
+        cache: dict = {}
+        halves, times, masks = {}, {}, None
+        for integ, n in zip(("full-transport", "volpathmis"), spp):
+            a, ta = _run(r, integ, n // 2, 9001, cache)
+            b, tb = _run(r, integ, n // 2, 9002, cache)
+            masks = region_masks(a)
+            halves[integ] = (stack(a), stack(b))
+            times[integ] = ta + tb
+        ft = [_region_means(x, masks) for x in halves["full-transport"]]
+        vp = [_region_means(x, masks) for x in halves["volpathmis"]]
+        m_ft, m_vp = (ft[0] + ft[1]) / 2, (vp[0] + vp[1]) / 2
+        se = np.sqrt(((ft[0] - ft[1]) / 2) ** 2 + ((vp[0] - vp[1]) / 2) ** 2)
+        rel = m_ft / m_vp - 1
+        z = (m_ft - m_vp) / np.maximum(se, 1e-30)
+        for k, region in enumerate(REGIONS):
+            if np.all(np.isnan(rel[k])):
+                continue
+            rows.append({"water": water, "region": region, "relative_difference": np.round(rel[k], 4).tolist(),
+                         "z": np.round(z[k], 2).tolist(), "max_abs_relative": float(np.nanmax(np.abs(rel[k])))})
+            log(f"  {water:>4} {region:<10} full-transport / volpathmis - 1: "
+                f"{np.array2string(rel[k].ravel(), precision=4)}  max |Z| {np.nanmax(np.abs(z[k])):.1f}")
+        refs[water] = {k: ((h[0] + h[1]) / 2, (h[0] - h[1]) ** 2 / 4) for k, h in halves.items()}
+        refs[water]["_resolved"] = r
+        refs[water]["_cache"] = cache
+        log(f"  {water:>4} reference time: full-transport {times['full-transport']:.1f} s ({spp[0]} spp), "
+            f"volpathmis {times['volpathmis']:.1f} s ({spp[1]} spp)")
+    return {"width": width, "height": height, "spp": list(spp), "rows": rows}, refs
+
+
+def _relative_mse(img, ref, ref_var):
+    err = ((img - ref) ** 2 - ref_var).mean(axis=(1, 2))
+    return float(np.mean(err / (ref ** 2).mean(axis=(1, 2))))
+
+
+def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
+    out = {}
+    for water in waters:
+        r, cache = refs[water]["_resolved"], refs[water]["_cache"]
+        res = {}
+        for integ, n in zip(("full-transport", "volpathmis"), spp):
+            _run(r, integ, n, 1, cache)   # kernels compiled before timing
+            mse, times = [], []
+            for k in range(repeats):
+                img, t = _run(r, integ, n, 100 + k, cache)
+                ref, ref_var = refs[water][integ]
+                mse.append(_relative_mse(stack(img), ref, ref_var))
+                times.append(t)
+            res[integ] = (float(np.median(mse)), float(np.median(times)))
+        eff = {k: 1.0 / (m * t) for k, (m, t) in res.items()}
+        ratio = eff["full-transport"] / eff["volpathmis"]
+        out[water] = {"spp": list(spp), "relative_mse": {k: v[0] for k, v in res.items()},
+                      "time_s": {k: v[1] for k, v in res.items()}, "efficiency_ratio": ratio}
+        log(f"  {water:>4} 1/(MSE t): full-transport / volpathmis = {ratio:.1f} "
+            f"(MSE {res['full-transport'][0]:.2e} in {res['full-transport'][1]:.2f} s at {spp[0]} spp; "
+            f"{res['volpathmis'][0]:.2e} in {res['volpathmis'][1]:.2f} s at {spp[1]} spp)")
+    return out
+
+
+def multiple_scattering(*, waters=("I", "III", "3C"), width=40, height=24, spp=256, log=print):
+    out = {}
+    for water in waters:
+        cache: dict = {}
+        full_r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
+        short_r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=2"])
+        full = stack(_run(full_r, "full-transport", spp, 7, cache)[0]).mean(axis=(1, 2))
+        short = stack(_run(short_r, "full-transport", spp, 7, cache)[0]).mean(axis=(1, 2))
+        bl = stack(_run(full_r, "beer-lambert", spp, 7, cache)[0]).mean(axis=(1, 2))
+        out[water] = {"beyond_max_depth_2": np.round(1 - short / full, 4).tolist(),
+                      "beyond_beer_lambert": np.round(1 - bl / full, 4).tolist()}
+        log(f"  {water:>4} share of the light beyond direct + once scattered on the camera ray: "
+            f"{np.array2string((1 - short / full).ravel(), precision=3)}; beyond beer-lambert: "
+            f"{np.array2string((1 - bl / full).ravel(), precision=3)}")
+    return out
+
+
+def large_pair(*, width=1920, height=1080, spp=16, repeats=1, log=print):
+    from colorshift.sim.render.output import process
+    from colorshift.sim.render.render import render
+
+    r = resolved_thesis(width, height)
+    out = {"width": width, "height": height, "spp": spp}
+    for integ in ("beer-lambert", "full-transport"):
+        render(r, integrator=integ, spp=1, progress=False)   # compile once
+        times = []
+        for k in range(repeats):
+            t0 = time.perf_counter()
+            res = render(r, integrator=integ, spp=spp, seed=k, progress=False)
+            process(res)
+            times.append(time.perf_counter() - t0)
+        out[integ] = float(statistics.median(times))
+        log(f"  {width}x{height} at {spp} spp with ground truth, {integ}: {out[integ]:.1f} s")
+    out["ratio_full_transport_over_beer_lambert"] = out["full-transport"] / out["beer-lambert"]
+    log(f"  ratio full-transport / beer-lambert: {out['ratio_full_transport_over_beer_lambert']:.2f} (goal <= 1.5)")
+    return out
+
+
+def run(*, quick: bool, log=print) -> dict:
+    if quick:
+        conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), log=log)
+        eff = efficiency(refs, spp=(4, 16), repeats=2, log=log)
+        ms = multiple_scattering(width=24, height=16, spp=32, log=log)
+        pair = large_pair(width=320, height=180, spp=4, log=log)
+    else:
+        conv, refs = converged(log=log)
+        eff = efficiency(refs, log=log)
+        ms = multiple_scattering(log=log)
+        pair = large_pair(log=log)
+    return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair}

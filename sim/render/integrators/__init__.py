@@ -8,7 +8,11 @@
 ``colorshift_channels``      wraps Mitsuba's volpath/volpathmis: samples wavelengths from the
                              camera x filter responses and writes one AOV per image channel.
 
-All three also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same primary rays.
+``colorshift_water_phase`` (a phase plugin, :mod:`colorshift.sim.render.water_phase`) is the
+water's per-wavelength phase function for volpath/volpathmis.
+
+All three integrators also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same
+primary rays.
 """
 
 import mitsuba as mi
@@ -22,3 +26,6 @@ def register() -> None:
     mi.register_integrator("colorshift_beer_lambert", lambda props: BeerLambertIntegrator(props))
     mi.register_integrator("colorshift_channels", lambda props: ChannelsIntegrator(props))
     mi.register_integrator("colorshift_full_transport", lambda props: FullTransportIntegrator(props))
+    from colorshift.sim.render.water_phase import register as register_phase
+
+    register_phase()

@@ -17,9 +17,11 @@ the path's spectral throughput on the fixed wavelength quadrature of
   shadow ray) at every vertex, on objects (rho_i / pi cos) and in the water (the phase
   function). Paths that leave through the surface after the camera ray add nothing (their sky
   light is what next-event estimation counted); the camera ray itself sees the window;
-* **continuation**: cosine-weighted from objects (weight rho_i), from the water by the phase
-  function (weight 1: the binned 550 nm mixture of :func:`light_tables.phase_table`, sampled as
-  bins);
+* **continuation**: cosine-weighted from objects (weight rho_i); from the water, a direction
+  drawn from the band-weighted mixture of the phase components (:mod:`colorshift.sim.render.phase_tables`,
+  node tables read by linear interpolation, the form volpath/volpathmis read too), each node
+  weighted by p(l_i, mu) / p_s(mu), the water's phase function at that node's wavelength over
+  the sampling pdf;
 * **Russian roulette** from ``rr_depth`` vertices on, survival min(max_i beta_i, 0.95), weight
   1 / survival (unbiased); ``max_depth`` as Mitsuba counts it (2 = direct light only).
 
@@ -43,8 +45,9 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, BinnedPhase, SceneConstants,
-                                                      ground_truth, primary_hit, segment_end)
+from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, ground_truth,
+                                                      primary_hit, segment_end)
+from colorshift.sim.render.water_phase import DrJitPhase
 
 RR_DEPTH = 3
 RR_MAX_SURVIVAL = 0.95
@@ -59,8 +62,10 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.ready = False
 
     def configure(self, consts: SceneConstants, *, quadrature, attenuation_per_m, scattering_per_m, reflectance,
-                  phase_per_sr, sun: bool, sky: bool):
-        """Hand over the scene's spectra (on GRID_NM; sampled here at the quadrature's nodes)."""
+                  water_phase, phase_sampling, sun: bool, sky: bool):
+        """Hand over the scene's spectra (on GRID_NM; sampled here at the quadrature's nodes) and
+        its phase function (:class:`colorshift.sim.render.phase_tables.WaterPhase`, drawn from the
+        component mixture ``phase_sampling``)."""
         q = quadrature
         if q.weights.shape[1] != self.channel_count:
             raise ValueError("channel count of the quadrature and the integrator differ")
@@ -75,7 +80,13 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.q_sun = w.pop(0) if self.use_sun else None
         self.q_sky = w.pop(0) if self.use_sky else None
         self.scatters = any(x > 0 for x in self.b)
-        self.phase = BinnedPhase(phase_per_sr)
+        self.phase = DrJitPhase(water_phase.nodes_per_sr, phase_sampling)
+        # b_p(l_i) / b(l_i) per node: the phase at node i is p_w + f_i (p_p - p_w).
+        if len(water_phase.components) == 2 and self.scatters:
+            frac = water_phase.fractions(q.wavelength_nm)[1]
+            self.particle_fraction = [float(x) for x in frac]
+        else:
+            self.particle_fraction = None
         # Without scattering no distance is sampled: every segment is passed with probability 1.
         self.rate = float(min(self.c)) if self.scatters else 0.0
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
@@ -84,6 +95,15 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
     def aov_names(self):
         return ([f"c{k}" for k in range(self.channel_count)] + [f"gt_{g}" for g in GROUND_TRUTH]
                 + [f"gt_{g}" for g in SAMPLE_CHANNELS])
+
+    def _phase_nodes(self, cos_theta, active):
+        """The phase function at every node (1/sr) and the sampling pdf at cos_theta."""
+        vals = self.phase.component_values(cos_theta, active)
+        pdf = self.phase.pdf(vals)
+        if self.particle_fraction is None:
+            return [vals[0]] * self.n, pdf
+        diff = vals[1] - vals[0]
+        return [dr.fma(diff, f, vals[0]) for f in self.particle_fraction], pdf
 
     def _fold(self, acc, weights, radiance):
         """acc_k += sum_i Q_ki * radiance_i (Q as literals)."""
@@ -114,16 +134,17 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             ray_obj = si.spawn_ray(omega)
             shadow = mi.Ray3f(dr.select(on_object, ray_obj.o, x), omega)
             ok &= ~scene.ray_test(shadow, ok)
-            ph = self.phase.eval(dr.dot(-omega, -d), ok & ~on_object)
-            geom = dr.select(on_object, cos_n * dr.inv_pi, ph)
-            w = geom * factor * inv_pdf * weight
+            ph, _ = self._phase_nodes(dr.dot(-omega, -d), ok & ~on_object)
+            w = factor * inv_pdf * weight
+            w_obj = cos_n * dr.inv_pi
             length = depth / dr.maximum(omega.z, 1e-6)
             for i in range(self.n):
                 # exp(-c_i (path + length)) / exp(-rate path): the camera side's transmittance
                 # over its sampling probability (no overflow: c_i >= rate).
                 e = dr.exp(dr.fma(-(self.c[i] - self.rate), path, -self.c[i] * length))
+                geom = dr.select(on_object, w_obj, ph[i])
                 # select, not a zero weight: a lane that is not lit may hold inf or NaN.
-                radiance[i] = dr.select(ok, dr.fma(node[i] * e, w, radiance[i]), radiance[i])
+                radiance[i] = dr.select(ok, dr.fma(node[i] * e, w * geom, radiance[i]), radiance[i])
 
     def sample(self, scene, sampler, ray, medium=None, active=True):
         if not self.ready:
@@ -183,11 +204,18 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 break
             # Continue: cosine-weighted from objects, by the phase function in the water.
             u2 = sampler.next_2d(vertex)
+            u_component = sampler.next_1d(vertex)
             d_obj = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
-            d_water = self.phase.sample(cur.d, u2.x, u2.y)
+            if self.scatters:
+                d_water, mu = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
+                ph, pdf = self._phase_nodes(mu, in_water)
+                inv_pdf = dr.select(pdf > 0, 1.0 / pdf, 0.0)
+            else:
+                d_water = d_obj
             d_new = dr.select(on_object, d_obj, d_water)
             for i in range(self.n):
-                amp[i] = dr.select(on_object, amp[i] * rho[i], amp[i])
+                water_weight = ph[i] * inv_pdf if self.scatters else 1.0
+                amp[i] = dr.select(on_object, amp[i] * rho[i], amp[i] * water_weight)
             if depth + 1 >= self.rr_depth:
                 # Survival from a bound of max_i beta_i (exp(-(c_i - rate) path) <= 1): any
                 # survival probability keeps the estimate unbiased.

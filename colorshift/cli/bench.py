@@ -27,7 +27,8 @@ BENCHES = {"render": "benchmarks.bench_render", "estimators": "benchmarks.bench_
 @click.option("--quick", is_flag=True, help="Smaller, faster runs (a smoke test of the benchmarks).")
 def bench(only, out_dir, quick):
     """Run the benchmarks: render (beer-lambert vs volpathmis MSE at equal time, a 1920x1080
-    pair), estimators (1920x1080 pair per method against a loop port and a memory-bandwidth
+    pair; full-transport's converged agreement with volpathmis, efficiency, multiply scattered
+    share and a large pair against beer-lambert), estimators (1920x1080 pair per method against a loop port and a memory-bandwidth
     floor), dataset (samples per minute with 1 and 2 workers). Each prints a table with the
     baseline measured in the same run."""
     checkout = benchmarks_checkout()

@@ -128,3 +128,17 @@ def test_full_transport_agrees_with_volpathmis(water):
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
     short = _block_means(_renders(_scattering_scene(water, floor=True, max_depth=2), "full-transport", 6, 64))
     assert np.any(np.abs(_agree(short, vp)) > Z_MAX)
+
+
+def test_full_transport_renders_in_smaller_passes_and_the_budget_counts_its_state():
+    from colorshift.sim.render.budget import render_cost, samples_per_pass
+    from colorshift.sim.render.render import pass_plan
+
+    assert samples_per_pass("full-transport") < samples_per_pass("beer-lambert")
+    plan = pass_plan(320, 180, 64, 0, "full-transport")
+    assert sum(plan) == 64 and 320 * 180 * plan[0] <= samples_per_pass("full-transport")
+    assert len(pass_plan(320, 180, 64, 0, "beer-lambert")) < len(plan)
+    spec = _spec(camera__width=320, camera__height=180, render__spp=64)
+    ft = render_cost({**spec, "render": {**spec["render"], "integrator": "full-transport"}})
+    bl = render_cost({**spec, "render": {**spec["render"], "integrator": "beer-lambert"}})
+    assert ft.memory_bytes > bl.memory_bytes

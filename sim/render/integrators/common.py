@@ -194,3 +194,15 @@ def ground_truth(ray, si, sid, hit, consts: SceneConstants):
     return [t, dr.select(hit, dr.dot(offset, consts.forward), 0.0), depth, sun_path, sun_path + t,
             dr.select(hit, n.x, 0.0), dr.select(hit, n.y, 0.0), dr.select(hit, n.z, 0.0),
             obj, mat, dr.select(hit, 1.0, 0.0), obj * obj]
+
+
+def segment_end(scene, ray, active, consts: SceneConstants, far: float):
+    """The next object along a ray in water: (si, sid, hit, t_end, up). ``t_end`` is the distance
+    to that object, or to the surface z = 0 for a ray that rises, or ``far``; ``hit`` is true only
+    for an object before the surface (the water's boundary box, if any, does not count)."""
+    si, sid, hit = primary_hit(scene, ray, active, consts)
+    up = ray.d.z > 0
+    to_surface = dr.select(up, -ray.o.z / dr.maximum(ray.d.z, 1e-9), far)
+    hit &= si.t <= to_surface
+    t_end = dr.minimum(dr.select(hit, si.t, to_surface), far)
+    return si, sid, hit, t_end, up

@@ -4,7 +4,7 @@
 
 Renders, in the same process and alternating (old, new, old, new, ...):
 
-* old: ``benchmarks/scenes/thesis-case-1-before-issue16.toml``, the thesis case 1 scene as it was
+* old: ``benchmarks/scenes/thesis-8.3m-2.0m-before-reef.toml``, the thesis case 1 scene as it was
   before issue 16 (smooth blobs on a teal wall, modelled spectra);
 * new: ``scenes/thesis/depth-8.3m_range-2.0m.toml`` as it is now;
 
@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-OLD = ROOT / "benchmarks" / "scenes" / "thesis-case-1-before-issue16.toml"
+OLD = ROOT / "benchmarks" / "scenes" / "thesis-8.3m-2.0m-before-reef.toml"
 NEW = ROOT / "scenes" / "thesis" / "depth-8.3m_range-2.0m.toml"
 
 

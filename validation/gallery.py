@@ -5,8 +5,11 @@ looking-up scene, as small PNGs, with the power-spectrum slope alpha of each.
 renders every scene of :func:`gallery_scenes` at ``--width`` x ``--height`` (default 480 x 270)
 and ``--spp`` (default 32) with PNG output, copies ``unfiltered.png`` and ``filtered.png`` to
 ``OUT/<name>-unfiltered.png`` / ``OUT/<name>-filtered.png``, and writes ``OUT/gallery.json``
-(scene, size, spp, render seconds, alpha of the linear unfiltered image from
-:mod:`colorshift.validation.image_stats`). The renders themselves go to ``OUT/renders/<name>``
+(scene, size, spp, render seconds, and the power-spectrum slope of the linear unfiltered image
+from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it is, ``alpha``
+with the Monte-Carlo noise removed, from a second render with the next seed). The thesis case as
+it was before the reef rebuild (``benchmarks/scenes/``, source checkout) is rendered beside the
+others. The renders themselves go to ``OUT/renders/<name>``
 unless ``--keep-renders`` is off (the default removes them).
 """
 
@@ -33,9 +36,15 @@ FIXED = (
 )
 
 
+#: Today's thesis scene before the reef rebuild (source checkout only): printed beside the others.
+BEFORE = ("thesis-case-1-before-reef", ROOT / "benchmarks" / "scenes" / "thesis-8.3m-2.0m-before-reef.toml")
+
+
 def gallery_scenes() -> list[tuple[str, Path]]:
     """(name, scene file) of every gallery image, fixed scenes first, then the families."""
     out = [(n, SCENES_DIR / p) for n, p in FIXED if (SCENES_DIR / p).exists()]
+    if BEFORE[1].exists():
+        out.insert(1, BEFORE)
     fam = SCENES_DIR / "families"
     if fam.is_dir():
         out += [(p.stem, p) for p in sorted(fam.glob("*.toml"))]
@@ -55,22 +64,30 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
             "isp.jpeg_quality=0", *overrides]
     spec = load_scene(scene, sets)
     t0 = time.perf_counter()
-    result = run(resolve(spec), progress=False)
+    resolved = resolve(spec)
+    result = run(resolved, progress=False)
     seconds = time.perf_counter() - t0
+    # A second render with another seed: its difference from the first is the Monte-Carlo noise,
+    # whose white power image_stats.noise_corrected_slope subtracts.
+    spec_b = load_scene(scene, sets + [f"render.seed={(spec['render']['seed'] + 1) % 2**31}"])
+    other = run(resolve(spec_b), progress=False)
     rdir = out / "renders" / name
     write_render(result, rdir, overwrite=True)
     from colorshift.files import atomic_write_bytes
 
     for kind in ("unfiltered", "filtered"):
         atomic_write_bytes(out / f"{name}-{kind}.png", (rdir / f"{kind}.png").read_bytes())
-    alpha = image_stats.spectral_slope(image_stats.read_linear(rdir / "unfiltered.exr"))
+    a, b = result.linear["none"], other.linear["none"]
+    alpha_raw = image_stats.spectral_slope(a)
+    alpha = image_stats.noise_corrected_slope(a, b)
     rel = scene.resolve()
     try:
         rel = rel.relative_to(ROOT)
     except ValueError:
         pass
     return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
-            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(alpha, 3)}
+            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(alpha, 3),
+            "alpha_raw": round(alpha_raw, 3)}
 
 
 def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
@@ -88,11 +105,11 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
         scenes = [(n, p) for n, p in scenes if n in only]
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    echo(f"{'scene':<24} {'alpha':>6} {'render_s':>9}")
+    echo(f"{'scene':<26} {'alpha':>6} {'raw':>6} {'render_s':>9}   (alpha: noise-corrected, two seeds; raw: one render)")
     for name, path in scenes:
         row = render_one(name, path, out, width=width, height=height, spp=spp)
         rows.append(row)
-        echo(f"{name:<24} {row['alpha']:>6.2f} {row['render_s']:>9.1f}")
+        echo(f"{name:<26} {row['alpha']:>6.2f} {row['alpha_raw']:>6.2f} {row['render_s']:>9.1f}")
     if not keep_renders:
         shutil.rmtree(out / "renders", ignore_errors=True)
     from colorshift.files import atomic_write_text

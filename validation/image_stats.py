@@ -14,6 +14,9 @@ mean removed, multiplied by a 2-D Hann window (edges would otherwise add a 1/f^2
 line through log P vs log f over the *middle octaves*: from :data:`LOW_CYCLES` cycles per image
 (of the shorter side) up to :data:`HIGH_CPP` cycles per pixel (above it, anti-aliasing, the
 pixel filter and Monte-Carlo noise shape the spectrum). alpha is minus that line's slope.
+Monte-Carlo noise is white and lowers alpha (a reef render: 1.07 at 16 spp, 1.74 at 128 spp):
+:func:`noise_corrected_slope` takes two renders with different seeds and subtracts the power
+of their half difference, which is what the gallery and the benchmark report.
 ``python -m colorshift.validation.image_stats IMAGE_OR_RENDER_DIR ...`` prints alpha per image.
 """
 
@@ -52,16 +55,32 @@ def luminance(rgb) -> np.ndarray:
     return 0.2126 * a[..., 0] + 0.7152 * a[..., 1] + 0.0722 * a[..., 2]
 
 
-def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = HIGH_CPP) -> Spectrum:
-    """Radially averaged power spectrum of the luminance and its fitted slope (module docstring)."""
+def _windowed_power(y: np.ndarray) -> np.ndarray:
+    h, w = y.shape
+    y = (y - y.mean()) * np.outer(np.hanning(h), np.hanning(w))
+    return np.abs(np.fft.fft2(y)) ** 2
+
+
+def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = HIGH_CPP,
+                   noise=None) -> Spectrum:
+    """Radially averaged power spectrum of the luminance and its fitted slope (module docstring).
+
+    ``noise``: an image of the same shape holding only the image's noise (for a Monte-Carlo
+    render, half the difference of two renders with different seeds, whose mean is ``image``);
+    its power is subtracted ring by ring, so that the slope is the scene's, not the sampler's
+    white noise (which flattens the spectrum: alpha falls towards 0 as spp falls)."""
     y = luminance(image)
     h, w = y.shape
     if min(h, w) < 32:
         raise InputError(f"image statistics need at least 32 x 32 pixels, not {w} x {h}")
     if not np.all(np.isfinite(y)):
         raise InputError("the image has NaN or infinite values")
-    y = (y - y.mean()) * np.outer(np.hanning(h), np.hanning(w))
-    p = np.abs(np.fft.fft2(y)) ** 2
+    p = _windowed_power(y)
+    if noise is not None:
+        n = luminance(noise)
+        if n.shape != y.shape or not np.all(np.isfinite(n)):
+            raise InputError(f"the noise image must be finite and of the image's shape {y.shape}, not {n.shape}")
+        p = p - _windowed_power(n)
     fy = np.fft.fftfreq(h)[:, None]
     fx = np.fft.fftfreq(w)[None, :]
     f = np.sqrt(fx**2 + fy**2)
@@ -74,12 +93,20 @@ def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = H
     counts = np.bincount(ring[ok], minlength=_RINGS)
     sums = np.bincount(ring[ok], weights=p.ravel()[ok], minlength=_RINGS)
     keep = counts > 0
+    keep &= sums > 0          # rings where the noise has all the power carry no slope
     centres = np.sqrt(edges[1:] * edges[:-1])[keep]
     power = sums[keep] / counts[keep]
-    if keep.sum() < 4 or np.any(power <= 0):
-        raise InputError("the image is flat: its luminance has no power to fit a slope to")
+    if keep.sum() < 4:
+        raise InputError("the image is flat (or all noise): its luminance has no power to fit a slope to")
     slope = np.polyfit(np.log(centres), np.log(power), 1)[0]
     return Spectrum(centres, power, float(-slope), f_lo, f_hi)
+
+
+def noise_corrected_slope(render_a, render_b, **kw) -> float:
+    """alpha of the mean of two renders that differ only in their seed, with their noise
+    ((a - b) / 2, the noise of the mean) subtracted: :func:`power_spectrum`'s ``noise``."""
+    a, b = np.asarray(render_a, dtype=np.float64), np.asarray(render_b, dtype=np.float64)
+    return power_spectrum(0.5 * (a + b), noise=0.5 * (a - b), **kw).alpha
 
 
 def spectral_slope(image, **kw) -> float:

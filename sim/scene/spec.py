@@ -223,7 +223,11 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: Object keys added after sweeps' case ids were first recorded, with the value that means what the
 #: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
-IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
+                    "material_mix": None, "patch_m": 0.3}
+#: The same for section keys, (section, key): value. sun.angular_radius_deg at its default is the
+#: integrator's model of the sun (a disk), like any change of integrator code, not a new case.
+IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666}
 OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 

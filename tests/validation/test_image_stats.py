@@ -41,3 +41,22 @@ def test_rgb_and_bad_input():
         S.spectral_slope(np.ones((16, 64)))
     with pytest.raises(InputError, match="NaN"):
         S.spectral_slope(np.full((64, 64), np.nan))
+
+
+def test_noise_correction_recovers_the_scene_slope_under_white_noise():
+    """Two 'renders' = one 1/f^2.5 scene (unit variance) + independent white noise (sigma 1)
+    that drags the raw slope below 1.8; subtracting the power of their half difference recovers 2.5. Negative
+    control: the raw slope of either render is far from 2.5."""
+    rng = np.random.default_rng(11)
+    scene = S.power_law_noise(alpha=2.5, shape=(256, 256), seed=4)
+    scene /= scene.std()
+    sigma = 1.0
+    a = scene + sigma * rng.normal(size=scene.shape)
+    b = scene + sigma * rng.normal(size=scene.shape)
+    raw = S.spectral_slope(a)
+    assert raw < 1.8 and abs(raw - 2.5) > TOLERANCE
+    corrected = S.noise_corrected_slope(a, b)
+    assert abs(corrected - 2.5) < TOLERANCE
+    assert abs(corrected - S.spectral_slope(scene)) < 0.15     # the noise-free image's own estimate
+    with pytest.raises(InputError, match="shape"):
+        S.power_spectrum(a, noise=b[:100])

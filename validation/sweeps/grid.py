@@ -71,11 +71,14 @@ def scene_identity(scene: dict) -> dict:
     ident["scene"].pop("file", None)
     ident["scene"].pop("base_dir", None)
     ident["render"].pop("seed", None)
-    from colorshift.sim.scene.spec import IDENTITY_NEUTRAL
+    from colorshift.sim.scene.spec import IDENTITY_NEUTRAL, IDENTITY_NEUTRAL_SECTIONS
 
     if not ident.get("caustics", {}).get("enabled", False):
         ident.pop("caustics", None)    # added later; off is what a scene without it meant
 
+    for (section, key), default in IDENTITY_NEUTRAL_SECTIONS.items():
+        if ident.get(section, {}).get(key, default) == default:
+            ident.get(section, {}).pop(key, None)
     for obj in ident.get("objects", []):
         for key, default in IDENTITY_NEUTRAL.items():
             if key in obj and obj[key] == default:

@@ -284,12 +284,9 @@ def _check_value(where: str, key: Key, value):
                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e6 for v in value)):
             raise InputError(f"{where} must be 'none', 'grey-world' or three positive gains, not {value!r}")
     elif k == "mix":
-        if not isinstance(value, dict) or not value or not all(
-                isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w) and w > 0
-                for w in value.values()):
-            raise InputError(f"{where} must be a table of material = positive weight "
-                             f"(e.g. {{coral-inwater = 0.6, turf = 0.4}}), not {value!r}")
-        value = {str(n): float(w) for n, w in value.items()}
+        from colorshift.sim.scene.texture import check_palette
+
+        value = check_palette(where, value)
     if key.choices is not None and value not in key.choices:
         raise InputError(f"{where} = {value!r} is not allowed{suggest(value, key.choices)}; choose one of: "
                          + ", ".join(str(c) for c in key.choices))

@@ -44,6 +44,16 @@ class Mix:
         return "mix(" + ", ".join(f"{m}={f:.3g}" for m, f in zip(self.materials, self.fractions)) + ")"
 
 
+def check_palette(where: str, value) -> dict:
+    """A scene file's ``material_mix`` table, checked: ``{name: positive weight}``."""
+    if not isinstance(value, dict) or not value or not all(
+            isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w) and w > 0
+            for w in value.values()):
+        raise InputError(f"{where} must be a table of material = positive weight "
+                         f"(e.g. {{coral-inwater = 0.6, turf = 0.4}}), not {value!r}")
+    return {str(n): float(w) for n, w in value.items()}
+
+
 def mix(palette: dict, *, patch_m: float, seed: int, where: str = "material_mix") -> Mix:
     """A checked :class:`Mix` from ``{material: weight}`` (weights > 0, normalised to 1)."""
     if not isinstance(palette, dict) or not palette:

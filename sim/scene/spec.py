@@ -231,7 +231,11 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: Object keys added after sweeps' case ids were first recorded, with the value that means what the
 #: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
-IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
+                    "material_mix": None, "patch_m": 0.3}
+#: The same for section keys, (section, key): value. sun.angular_radius_deg at its default is the
+#: integrator's model of the sun (a disk), like any change of integrator code, not a new case.
+IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666}
 OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 
@@ -288,12 +292,9 @@ def _check_value(where: str, key: Key, value):
                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 1e6 for v in value)):
             raise InputError(f"{where} must be 'none', 'grey-world' or three positive gains, not {value!r}")
     elif k == "mix":
-        if not isinstance(value, dict) or not value or not all(
-                isinstance(w, (int, float)) and not isinstance(w, bool) and math.isfinite(w) and w > 0
-                for w in value.values()):
-            raise InputError(f"{where} must be a table of material = positive weight "
-                             f"(e.g. {{coral-inwater = 0.6, turf = 0.4}}), not {value!r}")
-        value = {str(n): float(w) for n, w in value.items()}
+        from colorshift.sim.scene.texture import check_palette
+
+        value = check_palette(where, value)
     if key.choices is not None and value not in key.choices:
         raise InputError(f"{where} = {value!r} is not allowed{suggest(value, key.choices)}; choose one of: "
                          + ", ".join(str(c) for c in key.choices))

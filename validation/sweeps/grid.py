@@ -80,6 +80,10 @@ def scene_identity(scene: dict) -> dict:
         for key, default in IDENTITY_NEUTRAL.items():
             if key in obj and obj[key] == default:
                 del obj[key]       # a key added later, at the value that means what its absence meant
+        if "material_mix" in obj and obj["material_mix"] is None:
+            del obj["material_mix"]
+            if obj.get("kind") != "colorchecker":    # its own patch_m is the board's pitch
+                obj.pop("patch_m", None)             # the mix's patch size means nothing without a mix
     return ident
 
 

@@ -24,6 +24,8 @@ Files (written by :func:`write`, atomically):
 ``boundary.csv``      one row per setting x criterion x depth: ``depth_m``, ``outcome``,
                       ``range_max_m`` and its interval ``range_max_lo_m``/``range_max_hi_m``,
                       ``path_max_m`` = depth + range_max (the thesis's total path at the boundary),
+                      ``range_tested_min_m``/``range_tested_max_m`` (the bounds of a
+                      ``fails-everywhere``/``not-reached`` depth),
                       ``ci_method``, ``n_cases`` and a ``note``
 ``boundary-fit.csv``  one row per setting x criterion: ``slope`` (m of range per m of depth),
                       ``slope_lo``/``slope_hi``, ``n_depths``, ``const_path`` (the verdict), and the
@@ -45,7 +47,8 @@ from colorshift.validation.dmax import CRITERIA, interval_note
 from colorshift.validation.dmax_ci import dmax_interval
 
 BOUNDARY_COLUMNS = ("criterion", "threshold", "depth_m", "outcome", "range_max_m", "range_max_lo_m",
-                    "range_max_hi_m", "path_max_m", "ci_method", "ci_level", "n_cases", "note")
+                    "range_max_hi_m", "path_max_m", "range_tested_min_m", "range_tested_max_m", "ci_method",
+                    "ci_level", "n_cases", "note")
 FIT_COLUMNS = ("criterion", "threshold", "n_depths", "slope", "slope_lo", "slope_hi", "const_path",
                "path_max_median_m", "path_max_min_m", "path_max_max_m", "ci_level", "note")
 
@@ -84,7 +87,8 @@ def boundary_rows(rows: Sequence[Mapping], *, setting_keys: Sequence[str], crite
                 out.append({**dict(zip(setting_keys, key)), "criterion": name, "threshold": res.threshold,
                             "depth_m": d, "outcome": res.outcome, "range_max_m": iv.d_max_m,
                             "range_max_lo_m": iv.d_max_lo_m, "range_max_hi_m": iv.d_max_hi_m,
-                            "path_max_m": d + iv.d_max_m, "ci_method": iv.ci_method,
+                            "path_max_m": d + iv.d_max_m, "range_tested_min_m": res.path_min_m,
+                            "range_tested_max_m": res.path_max_m, "ci_method": iv.ci_method,
                             "ci_level": iv.ci_level, "n_cases": res.n_cases, "note": note})
     return out
 

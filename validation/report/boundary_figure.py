@@ -25,8 +25,8 @@ def boundary_figure(brows: list, frows: list, *, criterion: str, method: str, pa
                     water_key: str = "water", title: str = "") -> bytes | None:
     """One panel per ``panel_key`` value (the pipeline; one panel if None): range_max(depth) with
     its interval per water type (solid), the lines depth + range = 10.3 and 13.3 m (the thesis's
-    band, shaded), and where D_max,l was not reached / fails at every range, a triangle at the
-    longest / shortest range run (a bound only)."""
+    band, shaded), and where the criterion holds at every range run, an open triangle at the
+    longest (range_max is more: a bound only); depths where it fails at every range have no mark."""
     sel = [b for b in brows if b.get("criterion") == criterion and b.get("method") == method]
     if not any(b.get("outcome") in ("crossed", "not-reached") for b in sel):
         return None
@@ -63,9 +63,8 @@ def boundary_figure(brows: list, frows: list, *, criterion: str, method: str, pa
             a.errorbar(x[ok], y[ok], yerr=[np.maximum(0, y - lo)[ok], np.maximum(0, hi - y)[ok]], fmt="o-",
                        color=wc[w], capsize=3, lw=1.6, label=lab)
             for b, xx in zip(bs, x):
-                if b["outcome"] == "not-reached":
-                    a.plot(xx, _num(b["range_max_lo_m"]) if math.isfinite(_num(b["range_max_lo_m"])) else np.nan,
-                           "^", color=wc[w], ms=7, mfc="none")
+                if b["outcome"] == "not-reached":     # range_max > the longest range run: a lower bound
+                    a.plot(xx, _num(b.get("range_tested_max_m")), "^", color=wc[w], ms=8, mfc="none")
         a.set_xlim(0, float(dx.max()))
         a.set_ylim(bottom=0)
         a.set_title(pl or method)

@@ -46,6 +46,12 @@ exponentially with path). The outcome is always stated, never a silent number:
 
 ``n_fail_below`` counts *raw* combined values that fail at paths below the last raw pass: a
 non-zero value means the raw metric is not monotone in path (it recovered after failing).
+
+:func:`d_max` is the isotonic crossing. :func:`dmax_table` (``dmax.csv``) adds its interval
+from :mod:`colorshift.validation.dmax_ci`: there ``d_max_m`` is the local inverse-regression
+estimate around that crossing, with ``d_max_lo_m``/``d_max_hi_m`` at ``ci_level``, and the
+isotonic value is kept as ``d_max_isotonic_m``; ``vs_constant`` compares the method with the
+constant predictor in words.
 """
 
 from __future__ import annotations

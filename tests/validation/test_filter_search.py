@@ -57,6 +57,10 @@ def test_search_ranks_by_the_proxy_and_writes_a_curve_that_camera_filters_reads(
     assert data[1].meta["filters"][0] == "best"
     assert not np.array_equal(data[0].linear_filtered, data[1].linear_filtered)
     assert np.array_equal(data[0].linear_unfiltered, data[1].linear_unfiltered)
+    # and the exact prior reads the curve back from the path the resolved scene kept
+    from colorshift.validation.priors import prior_from_meta
+
+    assert np.allclose(prior_from_meta(data[1].meta).transmittance[1], flt.transmittance)
 
 
 def test_bad_settings_are_refused():

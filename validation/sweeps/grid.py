@@ -93,6 +93,8 @@ def build_case(spec: SweepSpec, index: int, given: dict, files: dict) -> Case:
     if path is not None:
         scene["scene"]["file"] = str(path)
         scene["scene"]["base_dir"] = str(path.parent)
+    elif spec.path is not None:     # a relative filter or camera CSV of a dive-wall case: the spec's folder
+        scene["scene"]["base_dir"] = str(spec.path.resolve().parent)
     values = case_scene.case_values(scene, given, from_file=base is not None)
     identity = scene_identity(scene)
     # How the case is imaged is not what it is: fast and rendered, the same scene draws the same noise.

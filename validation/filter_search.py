@@ -23,8 +23,8 @@ sigma_mk^2 = var_uk / N_uk^2 + var_fk / N_fk^2, and inverse-variance weighting
 of the three channels (what ``beer-lambert`` does) gives the path's standard error
 sigma_P(P) = (sum_k g_k'^2 / sigma_mk^2)^-1/2, for an object of b x b pixels sigma_P / b. The
 proxy D_max is the longest path up to which sigma_P / b stays at or below ``threshold_m`` (the
-``resolution_block`` criterion of the D_max sweeps, in path rather than range; for a level camera
-the two differ by the sun's slant, 1 + ... , which the proxy ignores). The proxy knows nothing of
+``resolution_block`` criterion of the D_max sweeps, in path rather than range: for a level camera
+looking at an object at its own depth a metre of range is a metre of path). The proxy knows nothing of
 surface colour, JPEG or the model's own errors: it is validated against the swept D_max at the
 optimum (README, ``scenes/sweeps/dmax-filter.toml``).
 """
@@ -147,6 +147,7 @@ class _Context:
 
 
 def logistic(midpoint_nm, width_nm, floor, long_transmittance=LONG_TRANSMITTANCE):
+    """The logistic edge's transmittance on the simulator's 1 nm grid."""
     from colorshift.sim.camera.filters import LogisticFilterModel
     from colorshift.sim.spectral import GRID_NM
 
@@ -155,19 +156,16 @@ def logistic(midpoint_nm, width_nm, floor, long_transmittance=LONG_TRANSMITTANCE
 
 
 def flip4_scores(ctx: _Context) -> list[FilterScore]:
+    """The proxy of the modelled Flip4 Dive and Deep filters (:data:`colorshift.sim.camera.filters.MODELS`)."""
     from colorshift.sim.camera.filters import MODELS
+    from colorshift.sim.spectral import GRID_NM
 
     out = []
     for name in ("flip4-dive", "flip4-deep"):
         m = MODELS[name]
-        out.append(ctx.score(name, m.transmittance(_grid()), (m.midpoint_nm, m.width_nm,
+        out.append(ctx.score(name, m.transmittance(GRID_NM), (m.midpoint_nm, m.width_nm,
                                                               m.short_transmittance, m.long_transmittance)))
     return out
-
-
-def _grid():
-    from colorshift.sim.spectral import GRID_NM
-    return GRID_NM
 
 
 def search(setting: Setting, *, midpoints_nm=MIDPOINTS_NM, widths_nm=WIDTHS_NM, floors=FLOORS,

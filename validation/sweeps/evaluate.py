@@ -66,7 +66,7 @@ def _spearman_within(ps: np.ndarray, g: np.ndarray, truth: dict, mask: np.ndarra
     return total / weight if weight else NAN
 
 
-def _named_priors(spec: SweepSpec, data: CaseData, prior_name: str, method: str) -> tuple[list, dict]:
+def _named_priors(spec: SweepSpec, data: CaseData, prior_name: str) -> tuple[list, dict]:
     """The prior of ``[priors.prior_name]`` for each realisation, and what was done. A calibrated
     prior is fitted once, on the first realisation (the user's first frame), and kept."""
     from colorshift.validation.mismatch import build_prior
@@ -99,7 +99,7 @@ def evaluate_method(spec: SweepSpec, data: CaseData, backend: EstimatorBackend,
     if prior_name is not None:
         prior_info = {"prior": prior_name}
         try:
-            priors, info = _named_priors(spec, data, prior_name, method)
+            priors, info = _named_priors(spec, data, prior_name)
             prior_info.update(info)
         except InputError as exc:
             return {"quantity": "", "primary": "", "truth": "", "align": "", "sense": "",

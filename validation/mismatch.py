@@ -10,7 +10,7 @@ relative to the case where they say so, so one name means the same mismatch in e
 ``water_step``            the Jerlov type this many classes along
                           :data:`JERLOV_LADDER` (I, IA, IB, II, III, 1C, 3C, 5C, 7C, 9C; +1 = one
                           class more turbid, -1 one class clearer). Beam attenuation rises
-                          monotonically along the ladder at every wavelength of 450-650 nm.
+                          monotonically along the ladder at 450, 500, 550, 600 and 650 nm.
 ``water_type``            another water type outright
 ``temperature_offset_c``  the case's temperature plus this (C); ``temperature_c`` outright
 ``salinity_offset_psu``   the case's salinity plus this (PSU); ``salinity_psu`` outright
@@ -40,7 +40,7 @@ import numpy as np
 
 from colorshift.errors import InputError, suggest
 
-#: The Jerlov types in order of turbidity (c rises along it at every wavelength 450-650 nm).
+#: The Jerlov types in order of turbidity (c and a rise along it at 450, 500, 550, 600, 650 nm).
 JERLOV_LADDER = ("I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C")
 PRIOR_KEYS = ("water_step", "water_type", "temperature_offset_c", "temperature_c",
               "salinity_offset_psu", "salinity_psu", "filter_shift_nm", "filter", "camera",

@@ -40,7 +40,7 @@ import numpy as np
 
 from colorshift.errors import InputError, suggest
 
-#: The Jerlov types in order of turbidity (c and a rise along it at 450, 500, 550, 600, 650 nm).
+#: The Jerlov types in order of turbidity (c rises along it at 450, 500, 550, 600 and 650 nm).
 JERLOV_LADDER = ("I", "IA", "IB", "II", "III", "1C", "3C", "5C", "7C", "9C")
 PRIOR_KEYS = ("water_step", "water_type", "temperature_offset_c", "temperature_c",
               "salinity_offset_psu", "salinity_psu", "filter_shift_nm", "filter", "camera",

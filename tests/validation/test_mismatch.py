@@ -139,3 +139,18 @@ def test_a_sweep_with_a_calibrated_prior(tmp_path):
     assert rows["calibrated"]["prior_water"].startswith("calibrated ~")
     assert abs(float(rows["calibrated"]["calibration_residual_m"])) < 0.01
     assert float(rows["calibrated"]["calibration_known_range_m"]) > 0
+
+
+def test_the_jerlov_ladder_is_ordered_by_turbidity():
+    """The calibration's family and water_step's order: c rises from I to 9C at the five
+    wavelengths the docstring names (scattering included, as the pair's water has it). The
+    absorption alone does not quite: at 650 nm 7C absorbs 0.008 /m less than 5C."""
+    from colorshift.sim.spectral import GRID_NM
+    from colorshift.validation.mismatch import ladder_family
+
+    labels, att, absn = ladder_family(_plane().meta, temperature_c=27.55, salinity_psu=34.6)
+    assert labels == JERLOV_LADDER
+    idx = [int(np.argmin(np.abs(GRID_NM - w))) for w in (450, 500, 550, 600, 650)]
+    assert np.all(np.diff(att[:, idx], axis=0) > 0)
+    da = np.diff(absn[:, idx], axis=0)
+    assert np.all(da > -0.01) and not np.all(da >= 0)

@@ -333,7 +333,10 @@ def write_report(results_dir, *, out=None, samples=None) -> Path:
     h2("about")
     n_err = sum(1 for r in rows if r.get("status") != "ok")
     parts.append("<p>" + html.escape(str(info.get("description", ""))) + "</p><ul>"
-                 f"<li>{info.get('n_cases', len({r['case_id'] for r in rows}))} cases x {len(methods)} "
+                 f"<li>{info.get('n_cases', len({r['case_id'] for r in rows}))} cases"
+                 + (f" + {n_ref} added by refining D_max" if (n_ref := len({r['case_id'] for r in rows
+                                                                       if str(r.get('refined')).lower() == 'true'})) else "")
+                 + f" x {len(methods)} "
                  f"method(s): {html.escape(', '.join(methods))}; {len(rows)} result rows, {n_err} without "
                  "metrics (see their status)</li>"
                  f"<li>runner: {html.escape(str(info.get('runner', '?')))} (fast = the analytic model: "

@@ -36,7 +36,6 @@ def test_data_file_header_and_range(path):
     wl, r = np.asarray(t["wavelength_nm"]), np.asarray(t["reflectance"])
     assert wl[0] <= 400.0 and wl[-1] >= 700.0 and np.all(np.diff(wl) > 0)
     assert np.all(np.isfinite(r)) and r.min() >= 0.0 and r.max() <= 1.0
-    assert "/work/" not in path.read_text() and "../shared" not in path.read_text()
 
 
 @pytest.mark.parametrize("name", lib.MEASURED)

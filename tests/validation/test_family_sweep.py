@@ -35,11 +35,10 @@ def test_the_family_sweep_runs_and_reports_each_family_and_pooled(run_cli, tmp_p
 
     text = (ROOT / "scenes" / "sweeps" / "families-fast.toml").read_text()
     text = text.replace('"../', f'"{ROOT}/scenes/')
-    text = text.replace("depth_m = [3.0, 8.3, 12.0]", "depth_m = [3.0, 8.3]")
-    text = text.replace("range_m = [1.5, 4.0, 8.0]", "range_m = [4.0]")
-    text = text.replace("width = 64", "width = 24").replace("height = 36", "height = 14")
+    text = text.replace("range_m = [1.5, 5.0]", "range_m = [4.0]")
+    text = text.replace("width = 48", "width = 24").replace("height = 27", "height = 14")
     text = text.replace("noise_realisations = 2", "noise_realisations = 1")
-    assert "depth_m = [3.0, 8.3]" in text and "range_m = [4.0]" in text and "width = 24" in text
+    assert "range_m = [4.0]" in text and "width = 24" in text
     (tmp_path / "f.toml").write_text(text)
     code, out, err = run_cli("validate", tmp_path / "f.toml", "--out", tmp_path / "o", "--quiet", "--no-report")
     assert code == 0, err

@@ -143,7 +143,8 @@ _OBJECT_COMMON = {
                         "(as for material) and area fractions; each face takes one of them from a seeded "
                         "multi-scale noise field, replacing material on the parts that would have it "
                         "(docs/materials.md).", ),
-    "patch_m": Key("float", 0.3, "material_mix: typical patch size, m.", 0.001, 1000.0),
+    "patch_m": Key("float", 0.3, "material_mix: typical patch size, m (kind = colorchecker has its own patch_m, "
+                   "the board's pitch, which then sizes a mix too).", 0.001, 1000.0),
     "seed": Key("int", 0, "Seed of the procedural geometry (and of the material_mix patches).", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),
@@ -223,8 +224,7 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: Object keys added after sweeps' case ids were first recorded, with the value that means what the
 #: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
-IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
-                    "material_mix": None, "patch_m": 0.3}
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
 #: The same for section keys, (section, key): value. sun.angular_radius_deg at its default is the
 #: integrator's model of the sun (a disk), like any change of integrator code, not a new case.
 IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666}

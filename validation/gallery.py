@@ -118,7 +118,9 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
     index = out / "gallery.json"
     if index.exists() and only:
         old = [r for r in json.loads(index.read_text()) if r["name"] not in only]
-    atomic_write_text(index, json.dumps(old + rows, indent=2) + "\n")
+    order = {n: i for i, (n, _) in enumerate(gallery_scenes())}
+    merged = sorted(old + rows, key=lambda r: order.get(r["name"], len(order)))
+    atomic_write_text(index, json.dumps(merged, indent=2) + "\n")
     return rows
 
 

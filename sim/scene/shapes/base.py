@@ -63,7 +63,7 @@ def icosphere_for_budget(max_faces: int, *, kind: str, pieces: int = 1, max_subd
                      f"({pieces} piece(s) of 20)")
 
 
-def star_solid(rng, *, sphere: trimesh.Trimesh, radius, squash: float = 1.0) -> trimesh.Trimesh:
+def star_solid(*, sphere: trimesh.Trimesh, radius, squash: float = 1.0) -> trimesh.Trimesh:
     """A star-shaped closed mesh: unit-sphere vertex directions times ``radius`` (a function of the
     (n, 3) directions, or a number), z scaled by ``squash`` (> 0)."""
     dirs = np.asarray(sphere.vertices, dtype=float)

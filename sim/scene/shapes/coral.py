@@ -34,7 +34,7 @@ def massive(obj: dict, rng):
         rough = fractal_noise_3d(noise_rng, dirs * R, wavelength_m=0.6 * R, octaves=obj["octaves"], gain=0.55)
         return R * (1 + obj["knob_height"] * np.minimum(knob, 1.5) + obj["roughness"] * rough)
 
-    mesh = star_solid(rng, sphere=sphere, radius=radius, squash=obj["height_ratio"])
+    mesh = star_solid(sphere=sphere, radius=radius, squash=obj["height_ratio"])
     mesh.vertices[:, 2] += 0.25 * R * obj["height_ratio"]     # a quarter of the dome below its foot
     return outward(clamp_base(mesh, 0.0))
 
@@ -111,7 +111,7 @@ def plate(obj: dict, rng):
         rim = fractal_noise_3d(noise_rng, dirs * R, wavelength_m=0.5 * R, octaves=obj["octaves"])
         return R * (1 + obj["waviness"] * wave / 1.8 + 0.04 * rim)
 
-    disc = star_solid(rng, sphere=sphere, radius=radius, squash=t / (2 * R))
+    disc = star_solid(sphere=sphere, radius=radius, squash=t / (2 * R))
     v = np.array(disc.vertices)
     rho = np.hypot(v[:, 0], v[:, 1]) / R
     lift = obj["stalk_height_m"] + obj["cup"] * R * rho ** 2
@@ -138,7 +138,7 @@ def encrusting(obj: dict, rng):
                                    wavelength_m=0.8 * R, octaves=3)
         return R * (1 + 0.25 * outline)
 
-    layer = star_solid(rng, sphere=sphere, radius=radius, squash=t / R)
+    layer = star_solid(sphere=sphere, radius=radius, squash=t / R)
     v = np.array(layer.vertices)
     lumps = fractal_noise_2d(noise_rng, v[:, 0], v[:, 1], wavelength_m=obj["lump_m"], octaves=obj["octaves"])
     top = v[:, 2] > 0

@@ -26,7 +26,7 @@ def _rock(rng, *, radius_m, height_ratio, roughness, octaves, sphere, embed=0.3)
         rough = fractal_noise_3d(noise_rng, dirs * radius_m, wavelength_m=1.2 * radius_m, octaves=octaves, gain=0.5)
         return radius_m * shape * (1 + roughness * rough)
 
-    mesh = star_solid(rng, sphere=sphere, radius=radius, squash=height_ratio)
+    mesh = star_solid(sphere=sphere, radius=radius, squash=height_ratio)
     h = radius_m * height_ratio                # half-height: the rock spans about [-h, h]
     mesh.vertices[:, 2] += h * (1 - 2 * embed)  # ``embed`` of its height below the bed at z = 0
     return outward(clamp_base(mesh, -embed * h))

@@ -120,7 +120,9 @@ def dmax_interval(path_m, values, *, criterion_name: str, threshold: float | Non
     amb_lo = min(res.path_pass_m, float(paths[~ok_raw].min()) if (~ok_raw).any() else res.path_pass_m)
     amb_hi = max(res.path_fail_m, float(paths[ok_raw].max()) if ok_raw.any() else res.path_fail_m)
     bracket = DmaxInterval(iso, amb_lo, amb_hi, iso, float(level), "bracket", 0, 0)
-    if res.outcome == "crossed-not-interpolable":
+    if res.outcome == "crossed-not-interpolable" or aggregate != "median":
+        # The local fit runs through every case, i.e. the typical one: it answers the median's
+        # question, not the least favourable case's (aggregate = "worst" keeps the isotonic value).
         return res, bracket
     p = np.asarray(path_m, float).ravel()
     y = _transform(np.asarray(values, float).ravel(), crit.interpolation)

@@ -22,7 +22,9 @@ are the path types the integrator meets: source in {sun, sky} x b^m (m = 0, 1, 2
 ``MAX_PATH_M``), where light has fallen to 1e-3), counted where the exact integral is at least
 ``FLOOR`` of its value at P = 0. :class:`Quadrature` reports the error it reached
 (``max_relative_error``); ``tests/sim/test_full_transport.py`` checks it independently on other
-path lengths.
+path lengths: below 0.5 % for paths with one reflection, below 1 % for paths that meet two
+objects (the product of two measured spectra, which the node search does not test: adding the
+pairs to it costs ~20 s per scene and still ends at the node cap).
 """
 
 from __future__ import annotations

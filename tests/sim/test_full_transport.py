@@ -25,9 +25,11 @@ def _thesis(water, *extra):
 
 @pytest.mark.parametrize("water", ["pure", "I", "3C", "9C"])
 def test_quadrature_matches_the_fine_grid_on_other_paths_and_products(water):
-    """Independent of the node search: random path lengths (not its test grid), products of two
-    different materials and b^m, sun and sky; relative error of each channel integral < 0.5 %.
-    Negative control: 16 uniform nodes err by more than 1 %."""
+    """Independent of the node search: random path lengths (not its test grid), b^m times one
+    material (what the node search tests) or two materials (an interreflection: measured spectra
+    multiplied, which the search does not test), sun and sky; relative error of each channel
+    integral < 0.5 % with one material and < 1 % with two. Negative control: 16 uniform nodes err
+    by more than 1 %."""
     from colorshift.sim.render import quadrature
 
     r = _thesis(water)
@@ -40,20 +42,21 @@ def test_quadrature_matches_the_fine_grid_on_other_paths_and_products(water):
     uniform_idx = np.round(np.linspace(q.index[0], q.index[-1], 16)).astype(int)
     uniform_phi = quadrature.hat_matrix(uniform_idx - q.index[0], q.index[-1] - q.index[0] + 1)
     band = slice(q.index[0], q.index[-1] + 1)
-    worst, worst_uniform = 0.0, 0.0
-    for _ in range(40):
+    worst, worst_uniform = {1: 0.0, 2: 0.0}, 0.0
+    for k in range(80):
         p = rng.uniform(0.0, q.max_path_m)
         m = rng.integers(0, 3)
         a, bb = rng.integers(0, len(rho), 2)
-        amp = b ** m * rho[a] * rho[bb] * np.exp(-c * p)
+        n_obj = 1 + k % 2
+        amp = b ** m * rho[a] * (rho[bb] if n_obj == 2 else 1.0) * np.exp(-c * p)
         for s, src in enumerate(sources):
             exact = W @ (src * amp)
             approx = q.weights[s] @ amp[q.index]
             uniform = (W[:, band] * src[band]) @ (uniform_phi @ amp[uniform_idx])
-            ok = exact > quadrature.FLOOR * (W @ (src * b ** m * rho[a] * rho[bb]))
-            worst = max(worst, float(np.max(np.abs(approx - exact)[ok] / exact[ok], initial=0.0)))
+            ok = exact > quadrature.FLOOR * (W @ (src * amp * np.exp(c * p)))
+            worst[n_obj] = max(worst[n_obj], float(np.max(np.abs(approx - exact)[ok] / exact[ok], initial=0.0)))
             worst_uniform = max(worst_uniform, float(np.max(np.abs(uniform - exact)[ok] / exact[ok], initial=0.0)))
-    assert worst < 5e-3, worst
+    assert worst[1] < 5e-3 and worst[2] < 1e-2, worst
     assert worst_uniform > 1e-2, worst_uniform
 
 

@@ -18,7 +18,8 @@ def _rows(scene, *, fail_beyond_m):
 
 def test_pooled_rows_pool_every_scene_and_only_when_scene_is_a_setting():
     spec = SimpleNamespace(dmax_setting=("scene", "method"), dmax_criteria=[("spearman", 0.5)],
-                           dmax_path="depth_plus_range_m", dmax_aggregate="worst", fit="isotonic", dmax_fit="isotonic")
+                           dmax_path="depth_plus_range_m", dmax_aggregate="worst", fit="isotonic", dmax_fit="isotonic",
+                           dmax_level=0.9, dmax_bootstrap=50, seed=1)
     rows = _rows("a.toml", fail_beyond_m=6.0) + _rows("b.toml", fail_beyond_m=10.0)
     (pooled,) = pooled_dmax_rows(spec, rows)
     assert pooled["scene"] == POOLED and pooled["method"] == "m"

@@ -79,6 +79,6 @@ def test_a_scene_file_case_is_the_file_with_the_given_keys():
 
     for c in expand(load_spec(ROOT / "scenes" / "sweeps" / "thesis.toml")):
         ref = load_scene(c.scene["scene"]["file"], ["camera.width=480", "camera.height=270", "render.spp=32",
-                                                      'render.integrator="beer-lambert"',
+                                                      'render.integrator="full-transport"',
                                                       f"render.seed={c.scene['render']['seed']}"])
         assert ref == c.scene

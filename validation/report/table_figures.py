@@ -163,7 +163,9 @@ def path_figure(rows: list, dmax_rows: list, *, method: str, metric: str, criter
         if threshold is not None:
             a.axhline(threshold, color="k", ls=":", lw=1.2)
         a.axvspan(*THESIS_BAND, color=THESIS_COLOUR, zorder=0)
-        if log and any(_num(r.get(metric)) > 0 for r in rows):
+        # What this panel draws decides: a panel with no finite value > 0 cannot be log-scaled.
+        drawn = [np.asarray(ln.get_ydata(), dtype=float) for ln in a.get_lines()]
+        if log and any(np.any(np.isfinite(y) & (y > 0)) for y in drawn if y.size > 2):
             a.set_yscale("log")
         a.set_xlabel(f"{path_key} (m)")
         if i % cols == 0:

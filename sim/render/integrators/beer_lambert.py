@@ -120,7 +120,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         for img in range(self.n_images):
             lo = dr.gather(mi.Color3f, table, row * self.n_images + img, active)
             hi = dr.gather(mi.Color3f, table, (row + 1) * self.n_images + img, active)
-            v = dr.fma(f, hi - lo, lo) * weight
+            # inactive lanes may carry a garbage path or weight (NaN): they add exactly nothing
+            v = dr.select(active, dr.fma(f, hi - lo, lo) * weight, 0.0)
             for ch in range(3):
                 acc[3 * img + ch] += v[ch]
 
@@ -189,7 +190,7 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             ph = self._phase(dr.dot(-omega, towards), vis)
             p_w = dr.select(inv_pdf > 0, 1.0 / dr.maximum(inv_pdf, 1e-30), 0.0)
             w = dr.select(vis, weight * c.sky_factor(omega.z) / (p_w + self.phase.pdf(ph)), 0.0)
-            self._add(acc, sky_table, [w * p for p in ph], mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
+            self._add(acc, sky_table, [dr.select(vis, w * p, 0.0) for p in ph], mat, zx / dr.maximum(omega.z, 1e-6) + extra_path, vis,
                       per_material=per_material)
             d, _ = self.phase.sample_direction(towards, sampler.next_1d(active), sampler.next_1d(active),
                                                sampler.next_1d(active), active)
@@ -199,7 +200,7 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
             vis2 = ok2 & ~scene.ray_test(mi.Ray3f(x, omega2), ok2)
             ph2 = self._phase(dr.dot(d, towards), vis2)
             w2 = dr.select(vis2, weight * g2 / (c.window_pdf(omega2) + self.phase.pdf(ph2)), 0.0)
-            self._add(acc, sky_table, [w2 * p for p in ph2], mat, zx / dr.maximum(omega2.z, 1e-6) + extra_path, vis2,
+            self._add(acc, sky_table, [dr.select(vis2, w2 * p, 0.0) for p in ph2], mat, zx / dr.maximum(omega2.z, 1e-6) + extra_path, vis2,
                       per_material=per_material)
 
     # -- the estimator -----------------------------------------------------------------------

@@ -152,7 +152,6 @@ def _pipeline_key(setting: list, dmax_rows: list) -> str | None:
 def _summary(rows, dmax_rows, *, methods, setting, criteria, path_key, colour) -> list:
     out = []
     words = []
-    iv = rf.interval_columns(dmax_rows)
     # the key numbers in words
     for m in methods:
         mr = [r for r in rows if r["method"] == m]

@@ -7,7 +7,10 @@ and ``--spp`` (default 32) with PNG output, copies ``unfiltered.png`` and ``filt
 ``OUT/<name>-unfiltered.png`` / ``OUT/<name>-filtered.png``, and writes ``OUT/gallery.json``
 (scene, size, spp, render seconds, and the power-spectrum slope of the linear unfiltered image
 from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it is, ``alpha``
-with the Monte-Carlo noise removed, from a second render with the next seed). The thesis case as
+with the Monte-Carlo noise removed, from a second render with the next seed, fitted up to
+``alpha_fit_hi_cpp`` cycles/pixel, where the scene's power still exceeds the noise's, and
+``alpha_direct`` of the noise-free analytic-integrator image of the same scene: direct light on the
+same meshes and materials, no shadows or scattered light). The thesis case as
 it was before the reef rebuild (``benchmarks/scenes/``, source checkout) is rendered beside the
 others. The renders themselves go to ``OUT/renders/<name>``
 unless ``--keep-renders`` is off (the default removes them).
@@ -79,15 +82,20 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
         atomic_write_bytes(out / f"{name}-{kind}.png", (rdir / f"{kind}.png").read_bytes())
     a, b = result.linear["none"], other.linear["none"]
     alpha_raw = image_stats.spectral_slope(a)
-    alpha = image_stats.noise_corrected_slope(a, b)
+    corrected = image_stats.power_spectrum(0.5 * (a + b), noise=0.5 * (a - b))
+    # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
+    # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
+    direct = run(resolve(load_scene(scene, sets + ['render.integrator="analytic"'])), progress=False)
+    alpha_direct = image_stats.spectral_slope(direct.linear["none"])
     rel = scene.resolve()
     try:
         rel = rel.relative_to(ROOT)
     except ValueError:
         pass
     return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
-            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(alpha, 3),
-            "alpha_raw": round(alpha_raw, 3)}
+            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(corrected.alpha, 3),
+            "alpha_fit_hi_cpp": round(corrected.f_hi_cpp, 3), "alpha_raw": round(alpha_raw, 3),
+            "alpha_direct": round(alpha_direct, 3)}
 
 
 def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
@@ -105,11 +113,14 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
         scenes = [(n, p) for n, p in scenes if n in only]
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    echo(f"{'scene':<26} {'alpha':>6} {'raw':>6} {'render_s':>9}   (alpha: noise-corrected, two seeds; raw: one render)")
+    echo(f"{'scene':<26} {'alpha':>6} {'fit to':>7} {'raw':>6} {'direct':>7} {'render_s':>9}   "
+         "(alpha: noise-corrected, two seeds, fitted up to 'fit to' cycles/pixel where the scene's power "
+         "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene)")
     for name, path in scenes:
         row = render_one(name, path, out, width=width, height=height, spp=spp)
         rows.append(row)
-        echo(f"{name:<26} {row['alpha']:>6.2f} {row['alpha_raw']:>6.2f} {row['render_s']:>9.1f}")
+        echo(f"{name:<26} {row['alpha']:>6.2f} {row['alpha_fit_hi_cpp']:>7.3f} {row['alpha_raw']:>6.2f} "
+             f"{row['alpha_direct']:>7.2f} {row['render_s']:>9.1f}")
     if not keep_renders:
         shutil.rmtree(out / "renders", ignore_errors=True)
     from colorshift.files import atomic_write_text

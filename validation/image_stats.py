@@ -34,6 +34,9 @@ LOW_CYCLES = 4.0
 #: Upper end of the fit, cycles per pixel (a period of 4 pixels).
 HIGH_CPP = 0.25
 _RINGS = 24
+#: With a noise image: rings where the scene's power is below this multiple of the noise's are
+#: not fitted (the subtraction there is noise itself).
+MIN_SNR = 1.0
 
 
 @dataclass(frozen=True)
@@ -76,11 +79,13 @@ def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = H
     if not np.all(np.isfinite(y)):
         raise InputError("the image has NaN or infinite values")
     p = _windowed_power(y)
+    q = None
     if noise is not None:
         n = luminance(noise)
         if n.shape != y.shape or not np.all(np.isfinite(n)):
             raise InputError(f"the noise image must be finite and of the image's shape {y.shape}, not {n.shape}")
-        p = p - _windowed_power(n)
+        q = _windowed_power(n)
+        p = p - q
     fy = np.fft.fftfreq(h)[:, None]
     fx = np.fft.fftfreq(w)[None, :]
     f = np.sqrt(fx**2 + fy**2)
@@ -94,12 +99,17 @@ def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = H
     sums = np.bincount(ring[ok], weights=p.ravel()[ok], minlength=_RINGS)
     keep = counts > 0
     keep &= sums > 0          # rings where the noise has all the power carry no slope
+    if q is not None:
+        # A ring whose scene power is below MIN_SNR times the noise's is mostly a difference of
+        # two noisy numbers (its log swings by more than a unit): left out of the fit.
+        noise_sums = np.bincount(ring[ok], weights=q.ravel()[ok], minlength=_RINGS)
+        keep &= sums >= MIN_SNR * noise_sums
     centres = np.sqrt(edges[1:] * edges[:-1])[keep]
     power = sums[keep] / counts[keep]
     if keep.sum() < 4:
         raise InputError("the image is flat (or all noise): its luminance has no power to fit a slope to")
     slope = np.polyfit(np.log(centres), np.log(power), 1)[0]
-    return Spectrum(centres, power, float(-slope), f_lo, f_hi)
+    return Spectrum(centres, power, float(-slope), f_lo, float(centres.max()) if q is not None else f_hi)
 
 
 def noise_corrected_slope(render_a, render_b, **kw) -> float:

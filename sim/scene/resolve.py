@@ -104,7 +104,8 @@ def _textured(parts, obj: dict, base_dir: str, *, where: str) -> list:
         if obj.get("material_mix") and str(m) == str(own):
             m = texture.mix({_relative_to(base_dir, n): w for n, w in obj["material_mix"].items()},
                             patch_m=obj["patch_m"], seed=seeds.derive(obj["seed"], "part", j),
-                            where=f"{where}.material_mix")
+                            where=f"{where}.material_mix", pattern=obj["mix_pattern"],
+                            patch_min_m=obj["patch_min_m"])
         if isinstance(m, texture.Mix):
             out.extend(geometry.Part(sub, name) for sub, name, _ in texture.split(part.mesh, m))
         else:

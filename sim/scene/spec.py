@@ -148,11 +148,18 @@ _OBJECT_COMMON = {
     "name": Key("str", "", "Free-text name (meta.json and the object_id legend)."),
     "material": Key("any", "rock", "Material: a name from colorshift.sim.scene.materials, a number in [0, 1] or a CSV path."),
     "material_mix": Key("mix", None, "Spatially varying material: a table {name = weight, ...} of materials "
-                        "(as for material) and area fractions; each face takes one of them from a seeded "
-                        "multi-scale noise field, replacing material on the parts that would have it "
+                        "(as for material) and area fractions; each face takes one of them in seeded patches "
+                        "(mix_pattern), replacing material on the parts that would have it "
                         "(docs/materials.md).", ),
     "patch_m": Key("float", 0.3, "material_mix: typical patch size, m (kind = colorchecker has its own patch_m, "
                    "the board's pitch, which then sizes a mix too).", 0.001, 1000.0),
+    "mix_pattern": Key("str", "noise", "material_mix: how patches are laid out: noise (argmax of seeded "
+                       "multi-scale noise fields, patches of about patch_m, fractions exact to 1 %) or "
+                       "dead-leaves (occluding discs of radius patch_min_m to patch_m with density r^-3, "
+                       "scale invariant like natural images; fractions in expectation).",
+                       choices=("noise", "dead-leaves")),
+    "patch_min_m": Key("float", 0.01, "material_mix with mix_pattern = dead-leaves: the smallest leaf radius, m "
+                       "(below the mesh's face size it changes nothing; it must be below patch_m).", 0.0005, 100.0),
     "seed": Key("int", 0, "Seed of the procedural geometry (and of the material_mix patches).", 0, 2**31 - 1),
     "object_id": Key("int", None, "Ground-truth object id (default: the object's 1-based position in the "
                      "file); objects that share an id are one object (a wall made of patches).", 1, 65535),

@@ -99,6 +99,75 @@ def test_mix_is_seeded_and_meets_the_fractions():
     assert np.all(np.abs(frac - np.array([0.3, 0.6, 0.1])) <= texture.FRACTION_TOLERANCE + 1e-9)
 
 
+def _plane_points(n: int, pitch_m: float):
+    """Centres and areas of an n x n grid of square cells (a flat wall as 'faces')."""
+    yy, xx = np.mgrid[0:n, 0:n]
+    pts = np.stack([xx.ravel() + 0.5, yy.ravel() + 0.5, np.zeros(n * n)], 1) * pitch_m
+    return pts, np.full(n * n, pitch_m ** 2)
+
+
+def test_dead_leaves_radii_follow_the_inverse_cube_law():
+    rng = np.random.default_rng(0)
+    r = texture.leaf_radii(rng, 200_000, 0.01, 0.5)
+    assert r.min() >= 0.01 and r.max() <= 0.5
+    # p(r) ~ r^-3: the count per octave falls 4x per octave (chi-square-free check: 5 sigma)
+    c1, c2 = np.sum((r >= 0.01) & (r < 0.02)), np.sum((r >= 0.02) & (r < 0.04))
+    assert abs(c1 / c2 - 4.0) < 5 * 4.0 * np.sqrt(1 / c1 + 1 / c2)
+
+
+def test_dead_leaves_are_seeded_and_cover_every_face():
+    pts, areas = _plane_points(96, 0.01)
+    m = texture.mix({"turf": 1, "coral-inwater": 1, "reef-rock": 1}, patch_m=0.2, seed=3,
+                    pattern="dead-leaves", patch_min_m=0.015)
+    a, b = texture.assign(pts, areas, m), texture.assign(pts, areas, m)
+    c = texture.assign(pts, areas, texture.mix({"turf": 1, "coral-inwater": 1, "reef-rock": 1}, patch_m=0.2,
+                                               seed=4, pattern="dead-leaves", patch_min_m=0.015))
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert a.min() >= 0 and a.max() <= 2
+
+
+def test_dead_leaves_meet_the_fractions_in_expectation():
+    pts, areas = _plane_points(128, 0.01)
+    fracs = []
+    for seed in range(12):
+        m = texture.mix({"turf": 3, "coral-inwater": 1}, patch_m=0.1, seed=seed, pattern="dead-leaves",
+                        patch_min_m=0.01)
+        fracs.append(np.mean(texture.assign(pts, areas, m) == 0))
+    fracs = np.asarray(fracs)
+    se = fracs.std(ddof=1) / np.sqrt(len(fracs))
+    assert abs(fracs.mean() - 0.75) < max(4 * se, 0.01)
+
+
+def test_dead_leaves_are_scale_invariant_where_noise_patches_are_not():
+    """Lee, Mumford & Huang (2001): dead leaves with p(r) ~ r^-3 give a 1/f^2 power spectrum. A
+    two-material texture on a flat grid, read as an image: its slope alpha is near 2; the
+    noise-field pattern (the control) is much steeper (smooth patches with edges at one scale)."""
+    from colorshift.validation import image_stats
+
+    pts, areas = _plane_points(256, 0.01)
+
+    def alpha(pattern):
+        out = []
+        for seed in range(4):
+            m = texture.mix({"turf": 1, "sand-inwater": 1}, patch_m=0.64, seed=seed, pattern=pattern,
+                            patch_min_m=0.02)
+            out.append(image_stats.spectral_slope(texture.assign(pts, areas, m).reshape(256, 256).astype(float)))
+        return float(np.mean(out))
+
+    leaves, noise = alpha("dead-leaves"), alpha("noise")
+    assert 1.8 <= leaves <= 2.5, leaves
+    assert noise > 2.7, noise
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"mix_pattern": "voronoi"}, "mix_pattern"),
+    ({"mix_pattern": "dead-leaves", "patch_m": 0.1, "patch_min_m": 0.2}, "patch_min_m"),
+])
+def test_a_bad_mix_pattern_is_refused_naming_the_key(changes, match):
+    with pytest.raises(InputError, match=match):
+        resolve(_mixed_scene(**changes))
+
+
 def test_split_partitions_the_faces_and_keeps_the_normals():
     mesh = _sphere()
     parts = texture.split(mesh, texture.mix({"turf": 1, "sand-inwater": 1}, patch_m=0.5, seed=1))

@@ -72,8 +72,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "cct_k": Key("float", 5500.0, "Correlated colour temperature of the CIE daylight spectrum, K.", 4000.0, 25000.0),
         "irradiance_560_w_m2_nm": Key("float", 1.4, "Direct-normal spectral irradiance at 560 nm above water, W/m2/nm.", 0.0, 10.0),
         "angular_radius_deg": Key("float", 0.2666, "Angular radius of the sun's disk in air, degrees (0 = a point "
-                                  "sun). beer-lambert: shadow rays go to points on the refracted disk (soft "
-                                  "shadows) and a camera ray that meets the disk sees the sun.", 0.0, 5.0),
+                                  "sun). beer-lambert and full-transport: shadow rays go to points on the refracted "
+                                  "disk (soft shadows) and a ray that meets the disk sees the sun (full-transport "
+                                  "also after scattering, with multiple importance sampling).", 0.0, 5.0),
     },
     "sky": {
         "enabled": Key("bool", True, "Diffuse sky light (through Snell's window) on or off."),
@@ -239,7 +240,8 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: Object keys added after sweeps' case ids were first recorded, with the value that means what the
 #: key's absence meant: a sweep leaves them out of a case's identity at that value, so adding them
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
-IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4}
+IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
+                    "mix_pattern": "noise", "patch_min_m": 0.01}
 #: The same for section keys, (section, key): value. sun.angular_radius_deg at its default is the
 #: integrator's model of the sun (a disk), like any change of integrator code, not a new case.
 IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666}

@@ -145,3 +145,28 @@ def test_full_transport_renders_in_smaller_passes_and_the_budget_counts_its_stat
     ft = render_cost({**spec, "render": {**spec["render"], "integrator": "full-transport"}})
     bl = render_cost({**spec, "render": {**spec["render"], "integrator": "beer-lambert"}})
     assert ft.memory_bytes > bl.memory_bytes
+
+
+def test_the_sun_disk_is_unbiased_against_the_point_sun_and_tames_turbid_variance():
+    """The sun as its refracted disk, found by next-event estimation and by the phase-sampled
+    continuation (balance heuristic), against the point sun (angular radius 0, next-event only):
+    in 3C the block means agree (|Z| < Z_MAX; the disk's 0.27 degrees do not change the diffuse
+    light), and the spread over seeds of the frame's pixels is smaller with the disk, because a
+    path heading into the forward peak towards the sun is no longer a single huge sample."""
+    from colorshift.sim.render.render import Renderer
+
+    k, spp = 6, 16
+    runs = {}
+    for name, radius in (("disk", 0.2666), ("point", 0.0)):
+        r = _thesis("3C", "camera.width=24", "camera.height=16", f"sun.angular_radius_deg={radius}")
+        renderer = Renderer(r, integrator="full-transport")
+        runs[name] = [renderer.render(spp=spp, seed=300 + i, progress=False) for i in range(k)]
+    z = _agree(_block_means(runs["disk"]), _block_means(runs["point"]))
+    assert np.all(np.abs(z) < Z_MAX), z
+
+    def spread(results):
+        img = np.stack([res.linear["none"] for res in results]).astype(np.float64)
+        return float(np.mean(img.var(axis=0, ddof=1)) / np.mean(img.mean(axis=0)) ** 2)
+
+    assert spread(runs["disk"]) < 0.7 * spread(runs["point"]), (spread(runs["disk"]), spread(runs["point"]))
+

@@ -12,11 +12,21 @@ the path's spectral throughput on the fixed wavelength quadrature of
   ~ sigma exp(-sigma s); scattering at s < t_end (next object or surface) is weighted per node
   by b_i exp(-c_i s) / (sigma exp(-sigma s)), passing to the end of the segment by
   exp(-c_i t) / exp(-sigma t): exact per node, unbiased for every node;
-* **next-event estimation** to the sun (shadow ray, exp(-c_i depth / cos theta_w)) and to the
-  sky (one direction drawn in Snell's window in proportion to T(theta) n^2 sin(theta), with its
-  shadow ray) at every vertex, on objects (rho_i / pi cos) and in the water (the phase
-  function). Paths that leave through the surface after the camera ray add nothing (their sky
-  light is what next-event estimation counted); the camera ray itself sees the window;
+* **next-event estimation** to the sun (a point drawn uniformly on its refracted disk,
+  ``sun.angular_radius_deg``, or the point sun's direction where that is 0; shadow ray,
+  exp(-c_i depth / cos theta_w)) and to the sky (one direction drawn in Snell's window in
+  proportion to T(theta) n^2 sin(theta), with its shadow ray) at every vertex, on objects
+  (rho_i / pi cos) and in the water (the phase function). The camera ray sees the window and the
+  sun's disk (radiance E_w / Omega_disk);
+* **multiple importance sampling in the water**: after a scattering event the phase-sampled
+  continuation that leaves through the surface inside the window (or the disk) adds the sky (or
+  the sun) too, and the two strategies are weighted by the balance heuristic (Veach & Guibas,
+  SIGGRAPH 1995, DOI 10.1145/218380.218498) with the window's and the disk's densities
+  (:meth:`common.SceneConstants.window_pdf`, 1 / Omega_disk). Without it a path heading into the
+  forward peak of the particle phase function (10^3-10^4 per sr) towards the sun is one huge
+  next-event sample: in 3C the disk with MIS has about a quarter of the point sun's MSE at equal
+  time. After an object the cosine-sampled continuation adds no light source (next-event
+  estimation alone, weight 1), nor does the last vertex before ``max_depth`` share its weight;
 * **continuation**: cosine-weighted from objects (weight rho_i); from the water, a direction
   drawn from the band-weighted mixture of the phase components (:mod:`colorshift.sim.render.phase_tables`,
   node tables read by linear interpolation, the form volpath/volpathmis read too), each node
@@ -115,16 +125,21 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                     v = dr.fma(radiance[i], float(row[i]), v)
             acc[k] = v
 
-    def _nee(self, lights, scene, sampler, x, on_object, si, n, d, state, rho, active):
+    def _nee(self, lights, scene, sampler, x, on_object, si, n, d, state, rho, active, final=False):
         """Sun and sky at a vertex x (object: normal n facing the viewer; water: phase towards
-        -d), added to the per-node radiance of each source."""
+        -d), added to the per-node radiance of each source. ``final``: no continuation follows
+        (max_depth), so the sun's disk gets no share of multiple importance sampling."""
         c = self.consts
         amp, path, weight = state
         depth = dr.maximum(-x.z, 0.0)
         node = [dr.select(on_object, rho[i] * amp[i], amp[i]) for i in range(self.n)]
         for source, radiance in lights.items():
+            disk = source == "sun" and c.sun_disk
             if source == "sun":
-                omega, inv_pdf, factor = c.to_sun, mi.Float(1.0), mi.Float(1.0)
+                # A point drawn uniformly on the refracted disk (pdf 1 / Omega, radiance E_w / Omega:
+                # factor * inv_pdf = 1), or the point sun's direction.
+                omega = c.sample_sun(sampler.next_2d(active)) if disk else c.to_sun
+                inv_pdf, factor = mi.Float(1.0), mi.Float(1.0)
             else:
                 omega, inv_pdf = c.sample_window(sampler.next_1d(active), sampler.next_1d(active))
                 factor = c.sky_factor(omega.z)
@@ -134,8 +149,15 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             ray_obj = si.spawn_ray(omega)
             shadow = mi.Ray3f(dr.select(on_object, ray_obj.o, x), omega)
             ok &= ~scene.ray_test(shadow, ok)
-            ph, _ = self._phase_nodes(dr.dot(-omega, -d), ok & ~on_object)
+            ph, pdf_phase = self._phase_nodes(dr.dot(-omega, -d), ok & ~on_object)
             w = factor * inv_pdf * weight
+            if (disk or source == "sky") and self.scatters and not final:
+                # In the water the disk and the window are also found by the phase-sampled
+                # continuation (sample()): balance heuristic between the two strategies, so a path
+                # heading into the forward peak of the phase function towards the sun or the
+                # window is no longer one huge next-event sample.
+                pdf_light = (1.0 / c.sun_disk_solid_angle_sr) if disk else dr.select(inv_pdf > 0, 1.0 / inv_pdf, 0.0)
+                w = dr.select(on_object, w, w * pdf_light / dr.maximum(pdf_light + pdf_phase, 1e-30))
             w_obj = cos_n * dr.inv_pi
             length = depth / dr.maximum(omega.z, 1e-6)
             for i in range(self.n):
@@ -166,6 +188,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             lights["sky"] = [mi.Float(0.0) for _ in range(self.n)]
         cur = mi.Ray3f(ray.o, ray.d)
         alive = mi.Bool(active)
+        from_water, last_pdf = mi.Bool(False), mi.Float(0.0)    # the last vertex: in water, its phase pdf
         # Vertex k (1-based) lights its path with k + 1 segments: allowed while k + 1 <= max_depth.
         for depth in range(max(self.max_depth - 1, 1)):
             si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.far)
@@ -190,6 +213,34 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 sky = lights["sky"]
                 for i in range(self.n):
                     sky[i] = fac * dr.exp(-(self.c[i] - self.rate) * path)
+            if depth > 0 and self.q_sky is not None and self.scatters:
+                # The window seen after a phase-sampled scattering: the sky's share of the balance
+                # heuristic (the other share is _nee's window sample).
+                escaped = alive & from_water & ~in_water & ~hit & up & (t_end < self.far)
+                pdf_light = c.window_pdf(cur.d)
+                fac = dr.select(escaped, c.sky_factor(cur.d.z) * weight * last_pdf
+                                / dr.maximum(last_pdf + pdf_light, 1e-30), 0.0)
+                sky = lights["sky"]
+                for i in range(self.n):
+                    sky[i] = dr.select(escaped, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, sky[i]),
+                                       sky[i])
+            if self.q_sun is not None and c.sun_disk and (depth == 0 or self.scatters):
+                # The sun's disk seen along the segment (radiance E_w / Omega): by the camera ray
+                # (weight 1), or after a phase-sampled scattering, with the balance weight that
+                # _nee's disk samples complement. After an object no disk is counted here: the
+                # cosine-sampled continuation leaves the disk to next-event estimation alone.
+                seen = alive & ~in_water & ~hit & up & (t_end < self.far)
+                if depth == 0:
+                    mis = mi.Float(1.0)
+                else:
+                    seen &= from_water
+                    pdf_light = 1.0 / c.sun_disk_solid_angle_sr
+                    mis = last_pdf / (last_pdf + pdf_light)
+                fac = dr.select(seen, c.sun_disk_weight(cur.d) * mis * weight, 0.0)
+                sun = lights["sun"]
+                for i in range(self.n):
+                    sun[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, sun[i]),
+                                       sun[i])
             if self.max_depth < 2:
                 break
             vertex = in_water | on_object
@@ -199,7 +250,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             mat = dr.gather(mi.UInt32, c.material_of_shape, sid, on_object)
             rho = [dr.gather(mi.Float, self.rho, mat * self.n + i, on_object) for i in range(self.n)]
             x = dr.select(on_object, si.p, x)
-            self._nee(lights, scene, sampler, x, on_object, si, n, cur.d, (amp, path, weight), rho, vertex)
+            self._nee(lights, scene, sampler, x, on_object, si, n, cur.d, (amp, path, weight), rho, vertex,
+                      final=depth + 2 >= self.max_depth)
             if depth + 2 >= self.max_depth:
                 break
             # Continue: cosine-weighted from objects, by the phase function in the water.
@@ -210,8 +262,10 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 d_water, mu = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
                 ph, pdf = self._phase_nodes(mu, in_water)
                 inv_pdf = dr.select(pdf > 0, 1.0 / pdf, 0.0)
+                last_pdf = dr.select(in_water, pdf, 0.0)
             else:
                 d_water = d_obj
+            from_water = vertex & in_water
             d_new = dr.select(on_object, d_obj, d_water)
             for i in range(self.n):
                 water_weight = ph[i] * inv_pdf if self.scatters else 1.0
@@ -230,7 +284,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             cur = mi.Ray3f(origin, d_new)
             alive = vertex
             sampler.schedule_state()
-            dr.eval(lights, amp, path, weight, cur, alive)
+            dr.eval(lights, amp, path, weight, cur, alive, from_water, last_pdf)
             if not dr.any(alive):
                 break
         if self.q_sun is not None:

@@ -1,6 +1,7 @@
 """One module per ``colorshift`` subcommand; :data:`COMMANDS` lists them in help order."""
 
 from colorshift.cli.bench import bench
+from colorshift.cli.calibrate import calibrate
 from colorshift.cli.dataset import dataset
 from colorshift.cli.demo import demo
 from colorshift.cli.doctor import doctor
@@ -13,5 +14,5 @@ from colorshift.cli.optics import optics
 from colorshift.cli.render import render
 from colorshift.cli.validate import validate
 
-COMMANDS = [optics, materials, render, estimate, validate, evaluate, filter_search, demo, gallery, dataset,
+COMMANDS = [optics, materials, render, estimate, calibrate, validate, evaluate, filter_search, demo, gallery, dataset,
             bench, doctor]

@@ -92,3 +92,36 @@ def test_calibration_refuses_bad_input():
     with pytest.raises(InputError, match="camera's depth"):
         calibrate_water(p.unfiltered, p.filtered, known_range_m=3.0, region=reg,
                         prior=prior.replace(camera_depth_m=None), family_attenuation_per_m=fam)
+
+
+def test_the_calibrate_command_fits_the_water_and_writes_a_prior_estimate_reads(run_cli, tmp_path):
+    """The field workflow on files: a noise-free IB pair whose meta.json guesses II; a box at the
+    centre at the known range. The command lands on IB and writes a prior that ``estimate
+    --prior`` takes; bad boxes and an existing --out are one-line errors (exit 2)."""
+    import json
+
+    from test_est_cli import _write_pair
+
+    p = pair(isp=LOCKED16, water="IB", scattering=True, **PLANE)
+    meta = json.loads(json.dumps(p.meta))
+    meta["water"]["type"] = "II"
+    u, f, m = _write_pair(tmp_path, p)
+    m.write_text(json.dumps(meta))
+    rows, cols = centre_block(p.truth["range_m"].shape, 4)
+    known = float(np.median(p.truth["range_m"][rows, cols]))
+    box = f"{rows.start},{cols.start},{rows.stop},{cols.stop}"
+    out = tmp_path / "fitted.json"
+    code, stdout, err = run_cli("calibrate", "--unfiltered", u, "--filtered", f, "--meta", m, "--box", box,
+                                "--range", f"{known:.4f}", "--out", out)
+    assert code == 0, err
+    assert "nearest IB" in stdout and out.exists()
+    code, _, err = run_cli("estimate", "--unfiltered", u, "--filtered", f, "--prior", out, "--method",
+                           "beer-lambert", "--out", tmp_path / "maps", "--no-figures")
+    assert code == 0, err
+    code, _, err = run_cli("calibrate", "--unfiltered", u, "--filtered", f, "--meta", m, "--box", box,
+                           "--range", "2", "--out", out)
+    assert code == 2 and "exists" in err and "Traceback" not in err
+    for bad in ("1,2,3", "0,0,999,4", "5,5,5,9"):
+        code, _, err = run_cli("calibrate", "--unfiltered", u, "--filtered", f, "--meta", m, "--box", bad,
+                               "--range", "2", "--out", tmp_path / "x.json")
+        assert code == 2 and "--box" in err and not (tmp_path / "x.json").exists()

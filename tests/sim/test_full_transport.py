@@ -147,6 +147,7 @@ def test_full_transport_renders_in_smaller_passes_and_the_budget_counts_its_stat
     assert ft.memory_bytes > bl.memory_bytes
 
 
+@pytest.mark.slow
 def test_the_sun_disk_is_unbiased_against_the_point_sun_and_tames_turbid_variance():
     """The sun as its refracted disk, found by next-event estimation and by the phase-sampled
     continuation (balance heuristic), against the point sun (angular radius 0, next-event only):

@@ -16,6 +16,11 @@
    interreflection), 1 - mean(short) / mean(full) over the whole frame.
 4. **A large pair with ground truth** (1920 x 1080 at 16 spp in the full run), full-transport
    against beer-lambert in the same run (goal: at most 1.5 x).
+5. **The sun's disk with multiple importance sampling** against the point sun (next-event
+   estimation only), full-transport in both: 1/(MSE t) ratio in 3C and I, MSE against the disk
+   render's own converged reference (its variance subtracted), and the frame means of both
+   (they must agree: the disk's 0.27 degrees do not change the diffuse light). Also
+   ``python -m benchmarks.bench_transport --sun-disk``.
 """
 
 from __future__ import annotations
@@ -177,15 +182,63 @@ def large_pair(*, width=1920, height=1080, spp=16, repeats=1, log=print):
     return out
 
 
+def sun_disk(*, waters=("3C", "I"), width=40, height=24, ref_spp=1024, spp=16, repeats=4, log=print):
+    """Part 5: the disk (sun.angular_radius_deg default, MIS) against the point sun (0)."""
+    out = {}
+    for water in waters:
+        cache: dict = {}
+        disk = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
+        point = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64",
+                                                "sun.angular_radius_deg=0"])
+        a = stack(_run(disk, "full-transport", ref_spp // 2, 9001, cache)[0])
+        b = stack(_run(disk, "full-transport", ref_spp // 2, 9002, cache)[0])
+        ref, ref_var = (a + b) / 2, (a - b) ** 2 / 4
+        res = {}
+        for name, r in (("disk", disk), ("point", point)):
+            _run(r, "full-transport", 1, 1, cache)     # kernels compiled before timing
+            mse, times = [], []
+            for k in range(repeats):
+                img, t = _run(r, "full-transport", spp, 100 + k, cache)
+                mse.append(_relative_mse(stack(img), ref, ref_var))
+                times.append(t)
+            res[name] = (float(np.median(mse)), float(np.median(times)))
+        point_mean = stack(_run(point, "full-transport", ref_spp // 2, 9003, cache)[0]).mean()
+        ratio = (res["point"][0] * res["point"][1]) / (res["disk"][0] * res["disk"][1])
+        out[water] = {"relative_mse": {k: v[0] for k, v in res.items()}, "time_s": {k: v[1] for k, v in res.items()},
+                      "efficiency_ratio_disk_over_point": ratio,
+                      "frame_mean_point_over_disk": float(point_mean / ref.mean())}
+        log(f"  {water:>4} sun disk + MIS against the point sun, 1/(MSE t): {ratio:.1f}x "
+            f"(MSE {res['disk'][0]:.3g} vs {res['point'][0]:.3g} at {spp} spp); frame mean point / disk "
+            f"{point_mean / ref.mean():.3f} (reference {ref_spp} spp)")
+    return out
+
+
 def run(*, quick: bool, log=print) -> dict:
     if quick:
         conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), log=log)
         eff = efficiency(refs, spp=(4, 16), repeats=2, log=log)
         ms = multiple_scattering(width=24, height=16, spp=32, log=log)
         pair = large_pair(width=320, height=180, spp=4, log=log)
+        disk = sun_disk(width=24, height=16, ref_spp=256, spp=8, repeats=2, log=log)
     else:
         conv, refs = converged(log=log)
         eff = efficiency(refs, log=log)
         ms = multiple_scattering(log=log)
         pair = large_pair(log=log)
-    return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair}
+        disk = sun_disk(log=log)
+    return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
+            "sun_disk": disk}
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_transport",
+                                 description="full-transport benchmarks; --sun-disk runs part 5 alone")
+    ap.add_argument("--sun-disk", action="store_true", help="only part 5 (sun disk + MIS against the point sun)")
+    ap.add_argument("--quick", action="store_true")
+    a = ap.parse_args()
+    if a.sun_disk:
+        sun_disk(**(dict(width=24, height=16, ref_spp=256, spp=8, repeats=2) if a.quick else {}))
+    else:
+        run(quick=a.quick)

@@ -125,6 +125,13 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                     v = dr.fma(radiance[i], float(row[i]), v)
             acc[k] = v
 
+    def _add_seen(self, radiance, seen, fac, amp, path):
+        """A source met at the end of the segment (no next-event sample): radiance_i += amp_i
+        exp(-(c_i - rate) path) fac on the lanes ``seen``."""
+        for i in range(self.n):
+            radiance[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, radiance[i]),
+                                    radiance[i])
+
     def _nee(self, lights, scene, sampler, x, on_object, si, n, d, state, rho, active, final=False):
         """Sun and sky at a vertex x (object: normal n facing the viewer; water: phase towards
         -d), added to the per-node radiance of each source. ``final``: no continuation follows
@@ -220,10 +227,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 pdf_light = c.window_pdf(cur.d)
                 fac = dr.select(escaped, c.sky_factor(cur.d.z) * weight * last_pdf
                                 / dr.maximum(last_pdf + pdf_light, 1e-30), 0.0)
-                sky = lights["sky"]
-                for i in range(self.n):
-                    sky[i] = dr.select(escaped, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, sky[i]),
-                                       sky[i])
+                self._add_seen(lights["sky"], escaped, fac, amp, path)
             if self.q_sun is not None and c.sun_disk and (depth == 0 or self.scatters):
                 # The sun's disk seen along the segment (radiance E_w / Omega): by the camera ray
                 # (weight 1), or after a phase-sampled scattering, with the balance weight that
@@ -237,10 +241,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                     pdf_light = 1.0 / c.sun_disk_solid_angle_sr
                     mis = last_pdf / (last_pdf + pdf_light)
                 fac = dr.select(seen, c.sun_disk_weight(cur.d) * mis * weight, 0.0)
-                sun = lights["sun"]
-                for i in range(self.n):
-                    sun[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, sun[i]),
-                                       sun[i])
+                self._add_seen(lights["sun"], seen, fac, amp, path)
             if self.max_depth < 2:
                 break
             vertex = in_water | on_object

@@ -84,10 +84,11 @@ def mix(palette: dict, *, patch_m: float, seed: int, where: str = "material_mix"
         weights.append(float(w))
     if not (np.isfinite(patch_m) and patch_m > 0):
         raise InputError(f"patch_m = {patch_m!r}: the patch size must be a positive number of metres")
+    obj = where.rsplit(".", 1)[0] + "." if "." in where else ""
     if pattern not in PATTERNS:
-        raise InputError(f"mix_pattern = {pattern!r} is not allowed; choose one of: {', '.join(PATTERNS)}")
+        raise InputError(f"{obj}mix_pattern = {pattern!r} is not allowed; choose one of: {', '.join(PATTERNS)}")
     if pattern == "dead-leaves" and not (np.isfinite(patch_min_m) and 0 < patch_min_m < patch_m):
-        raise InputError(f"patch_min_m = {patch_min_m!r}: the smallest leaf radius must be positive and "
+        raise InputError(f"{obj}patch_min_m = {patch_min_m!r}: the smallest leaf radius must be positive and "
                          f"below patch_m = {patch_m!r}")
     total = sum(weights)
     return Mix(tuple(names), tuple(w / total for w in weights), float(patch_m), int(seed), pattern,

@@ -120,20 +120,25 @@ def _relative_mse(img, ref, ref_var):
     return float(np.mean(err / (ref ** 2).mean(axis=(1, 2))))
 
 
+def _timed_mse(resolved, integrator, spp, repeats, ref, ref_var, cache):
+    """(median relative MSE against ``ref``, median render seconds) of ``repeats`` renders with
+    other seeds, after one untimed render that compiles the kernels."""
+    _run(resolved, integrator, spp, 1, cache)
+    mse, times = [], []
+    for k in range(repeats):
+        img, t = _run(resolved, integrator, spp, 100 + k, cache)
+        mse.append(_relative_mse(stack(img), ref, ref_var))
+        times.append(t)
+    return float(np.median(mse)), float(np.median(times))
+
+
 def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
     out = {}
     for water in waters:
         r, cache = refs[water]["_resolved"], refs[water]["_cache"]
         res = {}
         for integ, n in zip(("full-transport", "volpathmis"), spp):
-            _run(r, integ, n, 1, cache)   # kernels compiled before timing
-            mse, times = [], []
-            for k in range(repeats):
-                img, t = _run(r, integ, n, 100 + k, cache)
-                ref, ref_var = refs[water][integ]
-                mse.append(_relative_mse(stack(img), ref, ref_var))
-                times.append(t)
-            res[integ] = (float(np.median(mse)), float(np.median(times)))
+            res[integ] = _timed_mse(r, integ, n, repeats, *refs[water][integ], cache)
         eff = {k: 1.0 / (m * t) for k, (m, t) in res.items()}
         ratio = eff["full-transport"] / eff["volpathmis"]
         out[water] = {"spp": list(spp), "relative_mse": {k: v[0] for k, v in res.items()},
@@ -195,13 +200,7 @@ def sun_disk(*, waters=("3C", "I"), width=40, height=24, ref_spp=1024, spp=16, r
         ref, ref_var = (a + b) / 2, (a - b) ** 2 / 4
         res = {}
         for name, r in (("disk", disk), ("point", point)):
-            _run(r, "full-transport", 1, 1, cache)     # kernels compiled before timing
-            mse, times = [], []
-            for k in range(repeats):
-                img, t = _run(r, "full-transport", spp, 100 + k, cache)
-                mse.append(_relative_mse(stack(img), ref, ref_var))
-                times.append(t)
-            res[name] = (float(np.median(mse)), float(np.median(times)))
+            res[name] = _timed_mse(r, "full-transport", spp, repeats, ref, ref_var, cache)
         point_mean = stack(_run(point, "full-transport", ref_spp // 2, 9003, cache)[0]).mean()
         ratio = (res["point"][0] * res["point"][1]) / (res["disk"][0] * res["disk"][1])
         out[water] = {"relative_mse": {k: v[0] for k, v in res.items()}, "time_s": {k: v[1] for k, v in res.items()},

@@ -182,7 +182,8 @@ def ladder_family(meta, *, temperature_c=None, salinity_psu=None):
     return JERLOV_LADDER, np.stack(c), np.stack(a)
 
 
-def _ladder_index(water_type):
+def ladder_index(water_type) -> float | None:
+    """The position of a Jerlov type on :data:`JERLOV_LADDER` (None if it is not on it)."""
     return float(JERLOV_LADDER.index(water_type)) if water_type in JERLOV_LADDER else None
 
 
@@ -222,7 +223,7 @@ def build_prior(named: NamedPrior, meta, *, unfiltered=None, filtered=None, trut
                                       salinity_psu=prior.description.get("salinity_psu"))
     fit = calibrate_water(unfiltered, filtered, prior=prior, known_range_m=known_range_m,
                           region=valid, family_attenuation_per_m=att, family_absorption_per_m=absn,
-                          family_labels=labels, start_index=_ladder_index(prior.description.get("water")),
+                          family_labels=labels, start_index=ladder_index(prior.description.get("water")),
                           **(method_options or {}))
     info.update(prior_water=f"calibrated ~{fit.nearest_label}", calibration_index=fit.index,
                 calibration_known_range_m=known_range_m, calibration_residual_m=fit.residual_m)

@@ -79,12 +79,10 @@ def calibrate(unfiltered_path, filtered_path, meta_path, box_text, known_range_m
     desc = prior.description
     labels, att, absn = mismatch.ladder_family(meta, temperature_c=desc.get("temperature_c"),
                                                salinity_psu=desc.get("salinity_psu"))
-    guess = desc.get("water")
-    start = float(labels.index(guess)) if guess in labels else None
     options = {"kind": "radiance"} if u_info["kind"] == "radiance" else {}
     fit = calibrate_water(u, f, prior=prior, known_range_m=float(known_range_m), region=region,
                           family_attenuation_per_m=att, family_absorption_per_m=absn, family_labels=labels,
-                          start_index=start, **options)
+                          start_index=mismatch.ladder_index(desc.get("water")), **options)
     eprior.save(fit.prior, out_path)
     click.echo(f"calibrated water: position {fit.index:.3f} on the Jerlov ladder "
                f"({', '.join(labels)}), nearest {fit.nearest_label}; known path {fit.known_path_m:.3f} m, "

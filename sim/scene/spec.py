@@ -22,6 +22,7 @@ from colorshift.limits import CAMERA_DEPTH_M, POINT_DEPTH_M, RANGE_M, SIZE_M
 from colorshift.sim.light.caustics import KEYS as CAUSTICS_KEYS
 from colorshift.sim.scene.keys import REQUIRED, Key  # noqa: F401 (re-exported: docs, datasets)
 from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
+from colorshift.sim.scene.texture import PATTERNS as MIX_PATTERNS
 from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 
@@ -158,7 +159,7 @@ _OBJECT_COMMON = {
                        "multi-scale noise fields, patches of about patch_m, fractions exact to 1 %) or "
                        "dead-leaves (occluding discs of radius patch_min_m to patch_m with density r^-3, "
                        "scale invariant like natural images; fractions in expectation).",
-                       choices=("noise", "dead-leaves")),
+                       choices=MIX_PATTERNS),
     "patch_min_m": Key("float", 0.01, "material_mix with mix_pattern = dead-leaves: the smallest leaf radius, m "
                        "(below the mesh's face size it changes nothing; it must be below patch_m).", 0.0005, 100.0),
     "seed": Key("int", 0, "Seed of the procedural geometry (and of the material_mix patches).", 0, 2**31 - 1),

@@ -14,7 +14,6 @@ here: the numbers are the file's.
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -80,8 +79,9 @@ def read(folder) -> list[dict]:
     path = Path(folder) / "dmax.csv" if Path(folder).is_dir() else Path(folder)
     if not path.is_file():
         raise InputError(f"no dmax.csv at {path}: give a sweep's output folder or its dmax.csv")
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
+    from colorshift.files import read_csv
+
+    return read_csv(path)
 
 
 def main(argv=None) -> int:

@@ -85,7 +85,7 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     corrected = image_stats.power_spectrum(0.5 * (a + b), noise=0.5 * (a - b))
     # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
     # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
-    direct = run(resolve(load_scene(scene, sets + ['render.integrator="analytic"'])), progress=False)
+    direct = run(resolved, integrator="analytic", progress=False)
     alpha_direct = image_stats.spectral_slope(direct.linear["none"])
     rel = scene.resolve()
     try:

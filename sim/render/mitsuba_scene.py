@@ -100,10 +100,12 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
         scene_dict["integrator"] = {"type": "colorshift_beer_lambert", "channel_count": n_channels,
                                     "sky_samples": int(spec["render"]["sky_samples"]),
                                     "object_scattering": float(spec["render"]["object_scattering"]),
-                                    "interreflection": bool(spec["render"]["interreflection"])}
+                                    "interreflection": bool(spec["render"]["interreflection"]),
+                                    "sun_lobe": float(spec["render"]["sun_lobe"])}
     elif integrator == "full-transport":
         scene_dict["integrator"] = {"type": "colorshift_full_transport", "channel_count": n_channels,
-                                    "max_depth": int(spec["render"]["max_depth"])}
+                                    "max_depth": int(spec["render"]["max_depth"]),
+                                    "sun_lobe": float(spec["render"]["sun_lobe"])}
     elif volumetric:
         scene_dict["integrator"] = {"type": "colorshift_channels", "channel_count": n_channels,
                                     "inner": {"type": integrator, "max_depth": int(spec["render"]["max_depth"])}}

@@ -139,6 +139,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                  "estimate light scattered once on its way to or from an object; 0 leaves it "
                                  "out (direct light and scattering along the camera ray only: volpath with "
                                  "max_depth = 2).", 0.0, 1.0),
+        "sun_lobe": Key("float", 0.5, "beer-lambert and full-transport: share of the directions leaving an object "
+                        "(full-transport: also a scattering event) drawn from the phase function around the refracted "
+                        "sun instead of cosine-weighted (or from the phase function around the path), combined with "
+                        "the other density as one mixture (unbiased for any value): light scattered near the sun "
+                        "is weighted by the forward peak of the phase function, and without this it comes as rare, "
+                        "huge samples (fireflies). 0 turns it off.", 0.0, 0.95),
         "interreflection": Key("bool", True, "beer-lambert: one bounce of light between objects (sand lighting "
                                "a wall from below)."),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),
@@ -243,9 +249,10 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
 IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
                     "mix_pattern": "noise", "patch_min_m": 0.01}
-#: The same for section keys, (section, key): value. sun.angular_radius_deg at its default is the
-#: integrator's model of the sun (a disk), like any change of integrator code, not a new case.
-IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666}
+#: The same for section keys, (section, key): value. sun.angular_radius_deg and render.sun_lobe at
+#: their defaults are the integrator's model of the sun (a disk) and its sampling, like any change
+#: of integrator code, not a new case.
+IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666, ("render", "sun_lobe"): 0.5}
 OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 

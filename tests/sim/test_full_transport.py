@@ -171,3 +171,48 @@ def test_the_sun_disk_is_unbiased_against_the_point_sun_and_tames_turbid_varianc
 
     assert spread(runs["disk"]) < 0.7 * spread(runs["point"]), (spread(runs["disk"]), spread(runs["point"]))
 
+
+
+
+def _sunlit_bed(integrator, *, sun_scale=1.0, **render):
+    """A flat sand bed 2 m below a camera looking 35 degrees down in IB water (particle
+    scattering with a sharp forward peak), sun 30 degrees from the zenith."""
+    from colorshift.sim.scene.spec import check_scene_dict
+
+    if integrator == "beer-lambert":
+        render.setdefault("object_scattering", 1.0)
+    spec = _spec(water__type="IB", water__scattering=True, camera__depth_m=6.0, camera__range_m=3.0,
+                 camera__pitch_deg=-35.0, sun__azimuth_deg=160.0, sun__irradiance_560_w_m2_nm=1.4 * sun_scale,
+                 render__integrator=integrator, **{f"render__{k}": v for k, v in render.items()})
+    spec["objects"] = check_scene_dict({"camera": {"depth_m": 6.0, "range_m": 3.0}, "objects": [
+        {"kind": "sand", "material": "sand", "depth_m": 8.0, "size_m": [16.0, 16.0], "ripple_height_m": 0.0,
+         "cell_m": 0.5}]})["objects"]
+    return resolve(spec)
+
+
+def _relative_pixel_variance(results):
+    img = np.stack([res.linear["none"] for res in results]).astype(np.float64)
+    return float(np.mean(img.var(axis=0, ddof=1)) / np.mean(img.mean(axis=0)) ** 2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("integrator", ["beer-lambert", "full-transport"])
+def test_the_sun_lobe_is_unbiased_and_removes_the_fireflies_of_the_forward_peak(integrator):
+    """render.sun_lobe draws a share of the directions leaving an object (and, full-transport, a
+    scattering event) around the sun from the phase function. The estimate must not depend on
+    that share: block means with 0.2 and 0.8 agree (|Z| < Z_MAX, K = 6 seeds each; 16 spp, 64 for
+    full-transport, whose multiple scattering adds noise). Its purpose:
+    without it, sunlight scattered once through the forward peak on its way to the bed is met only
+    by chance, as rare huge samples; the pixels' variance over seeds must fall by 10x or more
+    (measured with 0.2: about 45x for beer-lambert; with 0.5, 90x for full-transport). Negative
+    control: the same Z-test tells a sun 4 % dimmer apart (it resolves the mean better than that)."""
+    spp = 16 if integrator == "beer-lambert" else 64
+
+    def runs(**kw):
+        return _renders(_sunlit_bed(integrator, **kw), integrator, 6, spp)
+
+    low, high = runs(sun_lobe=0.2), runs(sun_lobe=0.8)
+    z = _agree(_block_means(low), _block_means(high))
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    assert np.any(np.abs(_agree(_block_means(runs(sun_lobe=0.8, sun_scale=0.96)), _block_means(low))) > Z_MAX)
+    assert _relative_pixel_variance(low) < 0.1 * _relative_pixel_variance(runs(sun_lobe=0.0))

@@ -40,8 +40,9 @@ import numpy as np
 
 from colorshift.sim.render.light_tables import LightTables
 from colorshift.sim.render.water_phase import DrJitPhase
-from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, camera_distance, ground_truth, lerp_table, path_index,
-                     primary_hit)
+from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants, camera_distance,
+                                                      ground_truth, lerp_table, path_index, primary_hit,
+                                                      sample_object_direction)
 
 
 class BeerLambertIntegrator(mi.SamplingIntegrator):
@@ -54,6 +55,8 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         self.object_scattering = float(props.get("object_scattering", 0.25))
         # Path (e), one interreflection between objects.
         self.interreflection = bool(props.get("interreflection", True))
+        # Share of the directions from the seen object drawn around the sun (common.SUN_LOBE).
+        self.sun_lobe = float(props.get("sun_lobe", SUN_LOBE))
         self.ready = False
         self.caustics = None
 
@@ -235,11 +238,16 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         # One cosine-weighted direction from the object the camera sees, shared by (c) and (e).
         need_w = self.interreflection or (self.scatters and self.object_scattering > 0)
         if need_w:
-            w = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(sampler.next_2d(hit)))
+            # Cosine-weighted, or (share sun_lobe, when (c) has sunlight to find) drawn around the
+            # sun from the phase function: w_factor = cos / (pi pdf) is 1 for cosine sampling.
+            lobe = self.sun_lobe if (self.scatters and self.use_sun and self.object_scattering > 0) else 0.0
+            u_pick, u_comp = sampler.next_1d(hit), sampler.next_1d(hit)
+            w, w_factor = sample_object_direction(self.phase, n, c.to_sun, lobe, u_pick, u_comp,
+                                                  sampler.next_2d(hit), hit)
             ray_w = si.spawn_ray(w)
             si_w = scene.ray_intersect(ray_w, hit)
             sid_w = dr.reinterpret_array(mi.UInt32, si_w.shape)
-            hit_w = hit & si_w.is_valid() & (si_w.p.z < 0)
+            hit_w = hit & (w_factor > 0) & si_w.is_valid() & (si_w.p.z < 0)
             if c.surface_shape_id is not None:
                 hit_w &= sid_w != c.surface_shape_id
             to_surface = dr.select(w.z > 0, -ray_w.o.z / dr.maximum(w.z, 1e-9), self.far)
@@ -247,11 +255,11 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
 
         if self.interreflection:
             # (e) the object met along w, lit directly; rho_p rho_y / pi in the pair table, the
-            # cosine and pdf of w cancel against pi.
+            # cosine and pdf of w cancel against pi (w_factor: what is left of them).
             n_w = si_w.sh_frame.n
             n_w = dr.select(dr.dot(n_w, w) > 0, -n_w, n_w)
             mat_w = dr.gather(mi.UInt32, c.material_of_shape, sid_w, hit_w)
-            self._light_object(acc, scene, sampler, si_w, n_w, mat, si_w.t + t, one, hit_w,
+            self._light_object(acc, scene, sampler, si_w, n_w, mat, si_w.t + t, w_factor, hit_w,
                                self.ff_sun, self.ff_sky, pair=mat_w)
 
         if self.scatters:
@@ -268,10 +276,10 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
                 inv_rr = 1.0 / self.object_scattering
                 # (c) the object lit by light scattered once in the water along w (weight pi
                 # after dividing rho/pi cos by the pdf cos/pi).
-                hit_c = hit & rr & (t_w > 0)
+                hit_c = hit & rr & (t_w > 0) & (w_factor > 0)
                 s2, inv_pdf_s2 = self._sample_distance(t_w, sampler.next_1d(hit_c))
                 x2 = ray_w.o + s2 * w
-                self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * inv_pdf_s2 * inv_rr, mat,
+                self._light_water(acc, scene, sampler, x2, -w, s2 + t, dr.pi * w_factor * inv_pdf_s2 * inv_rr, mat,
                                   hit_c, self.fb_sun, self.fb_sky, per_material=True)
 
                 # (d) light reflected by an object and scattered once into the camera ray at x.

@@ -206,3 +206,32 @@ def segment_end(scene, ray, active, consts: SceneConstants, far: float):
     hit &= si.t <= to_surface
     t_end = dr.minimum(dr.select(hit, si.t, to_surface), far)
     return si, sid, hit, t_end, up
+
+
+#: Default share of the directions leaving an object (both integrators) or a scattering event
+#: (full-transport) that are drawn around the refracted sun from the phase function
+#: (``render.sun_lobe``; see :func:`sample_object_direction`).
+SUN_LOBE = 0.5
+
+
+def sample_object_direction(phase, n, to_sun, lobe: float, u_pick, u_component, u2, active):
+    """A direction leaving a Lambertian point of normal ``n``: cosine-weighted with probability
+    1 - ``lobe``, else drawn from the phase function's sampling mixture around ``to_sun`` (one
+    sample of the mixture of the two densities; Veach & Guibas, SIGGRAPH 1995, DOI
+    10.1145/218380.218498, one-sample model).
+
+    Why: light that reaches the object after scattering once near the sun's direction is
+    weighted by the forward peak of the particle phase function (10^3-10^4 per sr), so cosine
+    directions that happen to point near the sun are rare, huge samples (fireflies); the second
+    density draws them in proportion to that peak, and the mixture's pdf keeps the estimate
+    unbiased. Returns (direction, cos(n, d) / (pi pdf)): the factor that replaces 1 (cosine
+    sampling) in front of rho; 0 where the direction is below the surface."""
+    d_cos = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
+    if lobe <= 0.0:
+        return d_cos, mi.Float(1.0)
+    d_sun, _ = phase.sample_direction(to_sun, u_component, u2.x, u2.y, active)
+    d = dr.select(u_pick < lobe, d_sun, d_cos)
+    cos_n = dr.dot(n, d)
+    pdf = (1.0 - lobe) * dr.maximum(cos_n, 0.0) * dr.inv_pi + lobe * phase.pdf(
+        phase.component_values(dr.dot(to_sun, d), active))
+    return d, dr.select((cos_n > 0) & (pdf > 0), cos_n * dr.inv_pi / dr.maximum(pdf, 1e-30), 0.0)

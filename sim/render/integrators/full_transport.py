@@ -31,9 +31,20 @@ the path's spectral throughput on the fixed wavelength quadrature of
   drawn from the band-weighted mixture of the phase components (:mod:`colorshift.sim.render.phase_tables`,
   node tables read by linear interpolation, the form volpath/volpathmis read too), each node
   weighted by p(l_i, mu) / p_s(mu), the water's phase function at that node's wavelength over
-  the sampling pdf;
-* **Russian roulette** from ``rr_depth`` vertices on, survival min(max_i beta_i, 0.95), weight
-  1 / survival (unbiased); ``max_depth`` as Mitsuba counts it (2 = direct light only).
+  the sampling pdf. A share ``sun_lobe`` (scene key ``render.sun_lobe``) of both is drawn from
+  the phase function around the refracted sun instead, and the weight's pdf is that of the
+  mixture (:func:`common.sample_object_direction`; the balance weights of the disk and the
+  window use the mixture's pdf too): the next vertex's sunlight passes the forward peak, and a
+  path must not meet that peak only by chance;
+* **Russian roulette** from vertex ``rr_depth`` (8) on, survival min(max_i beta_i / beta_1, 0.95)
+  with beta_i the throughput that reached the vertex (before the new direction's weight) and
+  beta_1 that of the first vertex, weight 1 / survival (unbiased). The usual survival, max_i
+  beta_i after the new direction, made fireflies: a direction drawn around the sun has a small
+  weight that the next vertex's sunlight through the forward peak makes up for, and roulette
+  lifted its survivors (and those of dark objects' paths) to a throughput near 1 (scene family
+  'sloping reef', IB: 5x the noise of no roulette at all), and so did roulette from the third
+  vertex (3C: twice the MSE at equal time);
+  ``max_depth`` as Mitsuba counts it (2 = direct light only).
 
 Each source's radiance is summed per node over the path's vertices and folded into the sensor
 channels at the end, value_k = sum_s sum_i Q_ski L_si (the quadrature's weights, the source
@@ -55,11 +66,11 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SceneConstants, ground_truth,
-                                                      primary_hit, segment_end)
+from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants,
+                                                      ground_truth, primary_hit, sample_object_direction, segment_end)
 from colorshift.sim.render.water_phase import DrJitPhase
 
-RR_DEPTH = 3
+RR_DEPTH = 8
 RR_MAX_SURVIVAL = 0.95
 
 
@@ -69,6 +80,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.channel_count = props.get("channel_count", 3)
         self.max_depth = int(props.get("max_depth", 64))
         self.rr_depth = int(props.get("rr_depth", RR_DEPTH))
+        # Share of continuations drawn around the sun from the phase function (common.SUN_LOBE).
+        self.sun_lobe = float(props.get("sun_lobe", SUN_LOBE))
         self.ready = False
 
     def configure(self, consts: SceneConstants, *, quadrature, attenuation_per_m, scattering_per_m, reflectance,
@@ -100,6 +113,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         # Without scattering no distance is sampled: every segment is passed with probability 1.
         self.rate = float(min(self.c)) if self.scatters else 0.0
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
+        # The sun lobe only helps where a later vertex scatters sunlight.
+        self.lobe = self.sun_lobe if (self.scatters and self.use_sun) else 0.0
         self.ready = True
 
     def aov_names(self):
@@ -114,6 +129,14 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             return [vals[0]] * self.n, pdf
         diff = vals[1] - vals[0]
         return [dr.fma(diff, f, vals[0]) for f in self.particle_fraction], pdf
+
+    def _water_pdf(self, pdf_path, direction, active):
+        """The density (1/sr) of a continuation from a scattering event: the phase function around
+        the path (pdf_path) mixed with the phase function around the sun (share self.lobe)."""
+        if self.lobe <= 0.0:
+            return pdf_path
+        around_sun = self.phase.pdf(self.phase.component_values(dr.dot(self.consts.to_sun, direction), active))
+        return dr.fma(around_sun, self.lobe, (1.0 - self.lobe) * pdf_path)
 
     def _fold(self, acc, weights, radiance):
         """acc_k += sum_i Q_ki * radiance_i (Q as literals)."""
@@ -157,6 +180,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             shadow = mi.Ray3f(dr.select(on_object, ray_obj.o, x), omega)
             ok &= ~scene.ray_test(shadow, ok)
             ph, pdf_phase = self._phase_nodes(dr.dot(-omega, -d), ok & ~on_object)
+            pdf_phase = self._water_pdf(pdf_phase, omega, ok & ~on_object)
             w = factor * inv_pdf * weight
             if (disk or source == "sky") and self.scatters and not final:
                 # In the water the disk and the window are also found by the phase-sampled
@@ -255,29 +279,45 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                       final=depth + 2 >= self.max_depth)
             if depth + 2 >= self.max_depth:
                 break
-            # Continue: cosine-weighted from objects, by the phase function in the water.
+            # Continue: cosine-weighted from objects, by the phase function in the water; a share
+            # self.lobe of either is drawn around the sun instead (the mixture's pdf in the weight),
+            # so that the next vertex's sunlight through the forward peak is not a rare huge sample.
             u2 = sampler.next_2d(vertex)
             u_component = sampler.next_1d(vertex)
-            d_obj = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
+            u_pick = sampler.next_1d(vertex)
+            d_obj, obj_factor = sample_object_direction(self.phase, n, c.to_sun, self.lobe, u_pick, u_component, u2,
+                                                        on_object)
+            vertex &= ~on_object | (obj_factor > 0)
             if self.scatters:
-                d_water, mu = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
-                ph, pdf = self._phase_nodes(mu, in_water)
+                d_water, _ = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
+                if self.lobe > 0.0:
+                    d_sun, _ = self.phase.sample_direction(c.to_sun, u_component, u2.x, u2.y, vertex)
+                    d_water = dr.select(u_pick < self.lobe, d_sun, d_water)
+                ph, pdf_path = self._phase_nodes(dr.dot(cur.d, d_water), in_water)
+                pdf = self._water_pdf(pdf_path, d_water, in_water)
                 inv_pdf = dr.select(pdf > 0, 1.0 / pdf, 0.0)
                 last_pdf = dr.select(in_water, pdf, 0.0)
             else:
                 d_water = d_obj
             from_water = vertex & in_water
             d_new = dr.select(on_object, d_obj, d_water)
+            m = amp[0]
+            for i in range(1, self.n):
+                m = dr.maximum(m, amp[i])
+            if depth == 0:
+                # The throughput that reached the first vertex, the scale of the pixel's value.
+                reference = dr.select(vertex, m * weight, 0.0)
             for i in range(self.n):
                 water_weight = ph[i] * inv_pdf if self.scatters else 1.0
-                amp[i] = dr.select(on_object, amp[i] * rho[i], amp[i] * water_weight)
+                amp[i] = dr.select(on_object, amp[i] * (rho[i] * obj_factor), amp[i] * water_weight)
             if depth + 1 >= self.rr_depth:
-                # Survival from a bound of max_i beta_i (exp(-(c_i - rate) path) <= 1): any
-                # survival probability keeps the estimate unbiased.
-                m = amp[0]
-                for i in range(1, self.n):
-                    m = dr.maximum(m, amp[i])
-                q = dr.minimum(m * weight, RR_MAX_SURVIVAL)
+                # Survival from the throughput that reached this vertex (m, before the new
+                # direction's weight) relative to the first vertex's; any survival probability
+                # keeps the estimate unbiased. Not max_i beta_i after the new direction, as usual:
+                # a direction drawn around the sun has a small weight that the next vertex's
+                # sunlight through the forward peak makes up for, and roulette on it would turn
+                # the survivors into fireflies; likewise paths from dark objects.
+                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30), RR_MAX_SURVIVAL)
                 survive = (sampler.next_1d(vertex) < q) & (q > 0)
                 vertex &= survive
                 weight = dr.select(vertex, weight / q, weight)
@@ -285,7 +325,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             cur = mi.Ray3f(origin, d_new)
             alive = vertex
             sampler.schedule_state()
-            dr.eval(lights, amp, path, weight, cur, alive, from_water, last_pdf)
+            dr.eval(lights, amp, path, weight, cur, alive, from_water, last_pdf, reference)
             if not dr.any(alive):
                 break
         if self.q_sun is not None:

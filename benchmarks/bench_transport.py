@@ -21,6 +21,11 @@
    render's own converged reference (its variance subtracted), and the frame means of both
    (they must agree: the disk's 0.27 degrees do not change the diffuse light). Also
    ``python -m benchmarks.bench_transport --sun-disk``.
+6. **Sampling around the sun** (``render.sun_lobe``): the scene family "sloping reef" (a sunlit
+   bed in IB water), beer-lambert and full-transport with the share at 0 and at its default:
+   the standard deviation of a pixel over two seeds relative to the frame mean (sensor noise
+   off), its kurtosis (fireflies make it large), and the render time. Also
+   ``python -m benchmarks.bench_transport --sun-lobe``.
 """
 
 from __future__ import annotations
@@ -212,6 +217,36 @@ def sun_disk(*, waters=("3C", "I"), width=40, height=24, ref_spp=1024, spp=16, r
     return out
 
 
+FAMILY = Path(__file__).resolve().parents[1] / "scenes" / "families" / "sloping-reef.toml"
+
+
+def sun_lobe(*, width=160, height=90, spp=64, log=print):
+    """Part 6: render.sun_lobe at 0 against its default, on a sunlit bed."""
+    from colorshift.sim.render.render import Renderer
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.scene.spec import SCHEMA, load_scene
+
+    default = SCHEMA["render"]["sun_lobe"].default
+    base = [f"camera.width={width}", f"camera.height={height}", "isp.noise=false"]
+    out = {}
+    for integrator in ("beer-lambert", "full-transport"):
+        for lobe in (0.0, default):
+            r = resolve(load_scene(FAMILY, base + [f'render.integrator="{integrator}"', f"render.sun_lobe={lobe}"]))
+            renderer = Renderer(r)
+            renderer.render(spp=1, seed=0, progress=False)      # compile the kernels
+            runs = [renderer.render(spp=spp, seed=s, progress=False) for s in (1, 2)]
+            y = [0.2126 * x.linear["none"][..., 0] + 0.7152 * x.linear["none"][..., 1]
+                 + 0.0722 * x.linear["none"][..., 2] for x in runs]
+            noise = (np.asarray(y[0], float) - np.asarray(y[1], float)) / np.sqrt(2.0)
+            rel = float(noise.std() / np.mean(y))
+            kurt = float(np.mean((noise - noise.mean()) ** 4) / noise.var() ** 2)
+            t = float(np.mean([x.timings_s["render_s"] for x in runs]))
+            out[f"{integrator}/{lobe:g}"] = {"relative_noise": rel, "kurtosis": kurt, "render_s": t}
+            log(f"  {integrator:>14} sun_lobe {lobe:g}: pixel noise / mean {rel:.3f}, kurtosis {kurt:.0f}, "
+                f"{t:.1f} s per render ({width} x {height}, {spp} spp)")
+    return out
+
+
 def run(*, quick: bool, log=print) -> dict:
     if quick:
         conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), log=log)
@@ -219,25 +254,30 @@ def run(*, quick: bool, log=print) -> dict:
         ms = multiple_scattering(width=24, height=16, spp=32, log=log)
         pair = large_pair(width=320, height=180, spp=4, log=log)
         disk = sun_disk(width=24, height=16, ref_spp=256, spp=8, repeats=2, log=log)
+        lobe = sun_lobe(width=80, height=45, spp=16, log=log)
     else:
         conv, refs = converged(log=log)
         eff = efficiency(refs, log=log)
         ms = multiple_scattering(log=log)
         pair = large_pair(log=log)
         disk = sun_disk(log=log)
+        lobe = sun_lobe(log=log)
     return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
-            "sun_disk": disk}
+            "sun_disk": disk, "sun_lobe": lobe}
 
 
 if __name__ == "__main__":  # pragma: no cover
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_transport",
-                                 description="full-transport benchmarks; --sun-disk runs part 5 alone")
+                                 description="full-transport benchmarks; --sun-disk runs part 5 alone, --sun-lobe part 6")
     ap.add_argument("--sun-disk", action="store_true", help="only part 5 (sun disk + MIS against the point sun)")
+    ap.add_argument("--sun-lobe", action="store_true", help="only part 6 (render.sun_lobe at 0 and at its default)")
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args()
-    if a.sun_disk:
+    if a.sun_lobe:
+        sun_lobe(**(dict(width=80, height=45, spp=16) if a.quick else {}))
+    elif a.sun_disk:
         sun_disk(**(dict(width=24, height=16, ref_spp=256, spp=8, repeats=2) if a.quick else {}))
     else:
         run(quick=a.quick)

@@ -225,6 +225,7 @@ def sun_lobe(*, width=160, height=90, spp=64, log=print):
     from colorshift.sim.render.render import Renderer
     from colorshift.sim.scene.resolve import resolve
     from colorshift.sim.scene.spec import SCHEMA, load_scene
+    from colorshift.validation import image_stats
 
     default = SCHEMA["render"]["sun_lobe"].default
     base = [f"camera.width={width}", f"camera.height={height}", "isp.noise=false"]
@@ -235,9 +236,8 @@ def sun_lobe(*, width=160, height=90, spp=64, log=print):
             renderer = Renderer(r)
             renderer.render(spp=1, seed=0, progress=False)      # compile the kernels
             runs = [renderer.render(spp=spp, seed=s, progress=False) for s in (1, 2)]
-            y = [0.2126 * x.linear["none"][..., 0] + 0.7152 * x.linear["none"][..., 1]
-                 + 0.0722 * x.linear["none"][..., 2] for x in runs]
-            noise = (np.asarray(y[0], float) - np.asarray(y[1], float)) / np.sqrt(2.0)
+            y = [image_stats.luminance(x.linear["none"]) for x in runs]
+            noise = (y[0] - y[1]) / np.sqrt(2.0)
             rel = float(noise.std() / np.mean(y))
             kurt = float(np.mean((noise - noise.mean()) ** 4) / noise.var() ** 2)
             t = float(np.mean([x.timings_s["render_s"] for x in runs]))

@@ -214,7 +214,12 @@ def segment_end(scene, ray, active, consts: SceneConstants, far: float):
 SUN_LOBE = 0.5
 
 
-def sample_object_direction(phase, n, to_sun, lobe: float, u_pick, u_component, u2, active):
+def sun_lobe_pdf(phase, to_sun, direction, active):
+    """The density (1/sr) of :meth:`DrJitPhase.sample_direction` around ``to_sun`` at ``direction``."""
+    return phase.pdf(phase.component_values(dr.dot(to_sun, direction), active))
+
+
+def sample_object_direction(phase, n, to_sun, lobe: float, u_pick, u_component, u2, active, d_sun=None):
     """A direction leaving a Lambertian point of normal ``n``: cosine-weighted with probability
     1 - ``lobe``, else drawn from the phase function's sampling mixture around ``to_sun`` (one
     sample of the mixture of the two densities; Veach & Guibas, SIGGRAPH 1995, DOI
@@ -225,13 +230,14 @@ def sample_object_direction(phase, n, to_sun, lobe: float, u_pick, u_component, 
     directions that happen to point near the sun are rare, huge samples (fireflies); the second
     density draws them in proportion to that peak, and the mixture's pdf keeps the estimate
     unbiased. Returns (direction, cos(n, d) / (pi pdf)): the factor that replaces 1 (cosine
-    sampling) in front of rho; 0 where the direction is below the surface."""
+    sampling) in front of rho; 0 where the direction is below the surface. ``d_sun``: the
+    direction around the sun already drawn from the same random numbers, if the caller has it."""
     d_cos = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
     if lobe <= 0.0:
         return d_cos, mi.Float(1.0)
-    d_sun, _ = phase.sample_direction(to_sun, u_component, u2.x, u2.y, active)
+    if d_sun is None:
+        d_sun, _ = phase.sample_direction(to_sun, u_component, u2.x, u2.y, active)
     d = dr.select(u_pick < lobe, d_sun, d_cos)
     cos_n = dr.dot(n, d)
-    pdf = (1.0 - lobe) * dr.maximum(cos_n, 0.0) * dr.inv_pi + lobe * phase.pdf(
-        phase.component_values(dr.dot(to_sun, d), active))
+    pdf = (1.0 - lobe) * dr.maximum(cos_n, 0.0) * dr.inv_pi + lobe * sun_lobe_pdf(phase, to_sun, d, active)
     return d, dr.select((cos_n > 0) & (pdf > 0), cos_n * dr.inv_pi / dr.maximum(pdf, 1e-30), 0.0)

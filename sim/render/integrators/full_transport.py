@@ -67,7 +67,8 @@ import mitsuba as mi
 import numpy as np
 
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants,
-                                                      ground_truth, primary_hit, sample_object_direction, segment_end)
+                                                      ground_truth, primary_hit, sample_object_direction, segment_end,
+                                                      sun_lobe_pdf)
 from colorshift.sim.render.water_phase import DrJitPhase
 
 RR_DEPTH = 8
@@ -135,7 +136,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         the path (pdf_path) mixed with the phase function around the sun (share self.lobe)."""
         if self.lobe <= 0.0:
             return pdf_path
-        around_sun = self.phase.pdf(self.phase.component_values(dr.dot(self.consts.to_sun, direction), active))
+        around_sun = sun_lobe_pdf(self.phase, self.consts.to_sun, direction, active)
         return dr.fma(around_sun, self.lobe, (1.0 - self.lobe) * pdf_path)
 
     def _fold(self, acc, weights, radiance):
@@ -285,13 +286,14 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             u2 = sampler.next_2d(vertex)
             u_component = sampler.next_1d(vertex)
             u_pick = sampler.next_1d(vertex)
+            # One direction around the sun from these random numbers, for objects and water alike.
+            d_sun = self.phase.sample_direction(c.to_sun, u_component, u2.x, u2.y, vertex)[0] if self.lobe > 0.0 else None
             d_obj, obj_factor = sample_object_direction(self.phase, n, c.to_sun, self.lobe, u_pick, u_component, u2,
-                                                        on_object)
+                                                        on_object, d_sun=d_sun)
             vertex &= ~on_object | (obj_factor > 0)
             if self.scatters:
                 d_water, _ = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
                 if self.lobe > 0.0:
-                    d_sun, _ = self.phase.sample_direction(c.to_sun, u_component, u2.x, u2.y, vertex)
                     d_water = dr.select(u_pick < self.lobe, d_sun, d_water)
                 ph, pdf_path = self._phase_nodes(dr.dot(cur.d, d_water), in_water)
                 pdf = self._water_pdf(pdf_path, d_water, in_water)

@@ -3,7 +3,8 @@
 * Objects: in-memory triangle meshes with two-sided diffuse BSDFs whose reflectance is the
   material's spectrum (1 nm, 360-830 nm).
 * Camera: a pinhole ``perspective`` sensor at the camera pose; ``hdrfilm`` with a box filter,
-  one luminance channel (unused) plus the integrator's AOVs.
+  one luminance channel (unused) plus the integrator's AOVs; the sampler is ``render.sampler``
+  (``multijitter`` by default: stratified in every dimension, each sample still uniform).
 * ``beer-lambert`` and ``full-transport``: nothing else. The water, sun and sky live in the integrator's tables.
 * ``volpath``/``volpathmis`` (docs/design.md section 4): the water is a ``homogeneous`` medium with
   sigma_t = c(l) and albedo = b(l)/c(l) over 360-830 nm and the per-wavelength phase function
@@ -27,7 +28,6 @@ from colorshift.sim.render.integrators.common import SceneConstants
 from colorshift.sim.render.light_tables import light_tables
 from colorshift.sim.render.phase_tables import water_phase
 
-SAMPLER = "independent"
 BOX_HALF_WIDTH_M = 1000.0
 BOX_DEPTH_M = 1000.0
 ENVMAP_ROWS = 2048
@@ -93,7 +93,7 @@ def build(resolved: ResolvedScene, *, integrator: str, spp: int, seed: int,
               "near_clip": 1e-3, "far_clip": 1e5,
               "film": {"type": "hdrfilm", "width": int(width), "height": int(height),
                        "pixel_format": "luminance", "rfilter": {"type": "box"}, "sample_border": False},
-              "sampler": {"type": SAMPLER, "sample_count": int(spp), "seed": int(seed)}}
+              "sampler": {"type": r.spec["render"]["sampler"], "sample_count": int(spp), "seed": int(seed)}}
     scene_dict: dict = {"type": "scene"}
     volumetric = integrator in ("volpath", "volpathmis")
     if integrator == "beer-lambert":

@@ -34,12 +34,31 @@ class RenderResult:
     timings_s: dict[str, float]
 
 
-def pass_plan(width: int, height: int, spp: int, passes: int = 0, integrator: str = "") -> list[int]:
-    """Equal passes (each spp a divisor of ``spp``) so Mitsuba compiles one kernel."""
+def sampler_count(sampler: str, n: int) -> int:
+    """The samples per pixel Mitsuba's ``sampler`` really takes when asked for ``n``.
+
+    ``independent`` takes any count; ``multijitter`` lays out a x ceil(n / a) strata with
+    a = floor(sqrt(n)) and rounds up to that product (32 -> 35; measured on Mitsuba 3.9, and
+    ``tests/sim/test_render.py`` checks this formula against the plugin)."""
+    if sampler == "multijitter":
+        a = math.isqrt(n)
+        return a * math.ceil(n / a)
+    return n
+
+
+def pass_plan(width: int, height: int, spp: int, passes: int = 0, integrator: str = "",
+              sampler: str = "independent") -> list[int]:
+    """Equal passes (each spp a divisor of ``spp`` that ``sampler`` takes exactly) so Mitsuba
+    compiles one kernel and the image holds exactly ``spp`` samples."""
     if passes <= 0:
         passes = max(1, math.ceil(width * height * spp / samples_per_pass(integrator)))
     passes = min(passes, spp)
-    per = next(d for d in range(math.ceil(spp / passes), spp + 1) if spp % d == 0)
+    lo = math.ceil(spp / passes)
+    divisors = {d for k in range(1, math.isqrt(spp) + 1) if spp % k == 0 for d in (k, spp // k)}
+    exact = [d for d in divisors if sampler_count(sampler, d) == d]
+    # The smallest such divisor that keeps to ``passes`` passes, else (32 spp with multijitter:
+    # 32 is not taken) the largest below it; 1 is always taken.
+    per = min((d for d in exact if d >= lo), default=max(exact))
     return [per] * (spp // per)
 
 
@@ -74,8 +93,9 @@ class Renderer:
         self.integrator = integrator or resolved.spec["render"]["integrator"]
         self.variant = use_variant(resolved.spec["render"]["variant"])
         pose = resolved.pose
+        sampler = resolved.spec["render"]["sampler"]
         self._plan_for = lambda spp: pass_plan(pose.width, pose.height, spp, resolved.spec["render"]["passes"],
-                                               self.integrator)
+                                               self.integrator, sampler)
         self.scene = self.n_channels = None
         if self.integrator != "analytic":    # the analytic integrator builds its own ray-cast scene
             plan = self._plan_for(int(resolved.spec["render"]["spp"]))

@@ -28,6 +28,8 @@ from colorshift.sim.water.constituents import CUSTOM_DEFAULTS
 
 #: render.integrator: the Monte-Carlo integrators, then the closed-form one.
 INTEGRATORS = ("full-transport", "beer-lambert", "volpath", "volpathmis", "analytic")
+#: render.sampler: Mitsuba's sampler plugins the renderer supports (colorshift.sim.render.render.pass_plan).
+SAMPLERS = ("multijitter", "independent")
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "scene": {
@@ -148,6 +150,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "interreflection": Key("bool", True, "beer-lambert: one bounce of light between objects (sand lighting "
                                "a wall from below)."),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),
+        "sampler": Key("str", "multijitter", "Mitsuba's sampler of the render's random numbers: multijitter "
+                       "(stratified: the samples of a pixel are spread over strata in every dimension, each "
+                       "sample still uniform, so estimates stay unbiased; Chiu, Shirley and Wang, Graphics Gems IV, 1994; docs/design.md) or "
+                       "independent (plain random numbers). multijitter takes only some counts per pass "
+                       "(a x ceil(n / a), a = floor(sqrt(n)): 32 is not one), so the passes are sized to one "
+                       "it takes; the image always holds exactly spp samples.",
+                       choices=SAMPLERS),
     },
 }
 
@@ -249,10 +258,11 @@ OBJECT_SCHEMAS: dict[str, dict[str, Key]] = {
 #: changed no case id, seed or committed reference (colorshift.validation.sweeps.grid.scene_identity).
 IDENTITY_NEUTRAL = {"anchor_m": None, "fine_relief_m": 0.0, "fine_wavelength_m": 0.8, "fine_octaves": 4,
                     "mix_pattern": "noise", "patch_min_m": 0.01}
-#: The same for section keys, (section, key): value. sun.angular_radius_deg and render.sun_lobe at
-#: their defaults are the integrator's model of the sun (a disk) and its sampling, like any change
-#: of integrator code, not a new case.
-IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666, ("render", "sun_lobe"): 0.5}
+#: The same for section keys, (section, key): value. sun.angular_radius_deg, render.sun_lobe and
+#: render.sampler at their defaults are the integrator's model of the sun (a disk) and its
+#: sampling, like any change of integrator code, not a new case.
+IDENTITY_NEUTRAL_SECTIONS = {("sun", "angular_radius_deg"): 0.2666, ("render", "sun_lobe"): 0.5,
+                             ("render", "sampler"): "multijitter"}
 OBJECT_SCHEMAS.update(SHAPE_SCHEMAS)   # the reef generators' kinds (colorshift.sim.scene.shapes)
 OBJECT_KINDS = tuple(OBJECT_SCHEMAS)
 

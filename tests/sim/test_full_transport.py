@@ -216,3 +216,45 @@ def test_the_sun_lobe_is_unbiased_and_removes_the_fireflies_of_the_forward_peak(
     assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
     assert np.any(np.abs(_agree(_block_means(runs(sun_lobe=0.8, sun_scale=0.96)), _block_means(low))) > Z_MAX)
     assert _relative_pixel_variance(low) < 0.1 * _relative_pixel_variance(runs(sun_lobe=0.0))
+
+
+def test_the_pass_plan_asks_the_sampler_only_for_counts_it_takes():
+    """multijitter rounds a pass's count up to a x ceil(n / a) (a = floor(sqrt(n))): the formula
+    is the plugin's, and the passes of every spp hold exactly spp samples in counts it takes."""
+    import mitsuba as mi
+
+    from colorshift.sim.render.render import pass_plan, sampler_count
+    from colorshift.sim.render.variants import use_variant
+
+    use_variant("auto")
+    for n in range(1, 70):
+        for name in ("multijitter", "independent"):
+            plugin = mi.load_dict({"type": name, "sample_count": n})
+            plugin.set_sample_count(n)
+            assert sampler_count(name, n) == plugin.sample_count(), (name, n)
+    for spp in (1, 7, 16, 32, 35, 64, 97, 1000, 4096):
+        for width, height in ((24, 16), (1920, 1080)):
+            plan = pass_plan(width, height, spp, 0, "full-transport", "multijitter")
+            assert sum(plan) == spp and all(sampler_count("multijitter", n) == n for n in plan), (spp, plan)
+
+
+@pytest.mark.slow
+def test_the_stratified_sampler_is_unbiased_and_less_noisy():
+    """render.sampler = multijitter (the default) against independent random numbers,
+    full-transport in the thesis scene in Jerlov I: the block means agree (|Z| < Z_MAX, K = 6
+    seeds each at 16 spp) and the pixels' variance over seeds is lower (measured: 3.6x lower
+    MSE at 40 x 24). Negative control: the same Z-test tells a sun 4 % dimmer apart."""
+    from colorshift.sim.render.render import Renderer
+
+    def runs(*extra):
+        r = _thesis("I", "camera.width=24", "camera.height=16", *extra)
+        renderer = Renderer(r, integrator="full-transport")
+        return [renderer.render(spp=16, seed=500 + i, progress=False) for i in range(6)]
+
+    stratified, independent = runs(), runs('render.sampler="independent"')
+    z = _agree(_block_means(stratified), _block_means(independent))
+    assert np.all(np.abs(z) < Z_MAX), f"Z = {z}"
+    sun = _thesis("I").spec["sun"]["irradiance_560_w_m2_nm"]
+    dimmer = runs(f"sun.irradiance_560_w_m2_nm={0.96 * sun}")
+    assert np.any(np.abs(_agree(_block_means(dimmer), _block_means(stratified))) > Z_MAX)
+    assert _relative_pixel_variance(stratified) < 0.6 * _relative_pixel_variance(independent)

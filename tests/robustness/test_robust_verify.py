@@ -10,6 +10,9 @@ from robust_helpers import ROOT, cli
 
 SMOKE = ROOT / "scenes" / "datasets" / "smoke.toml"
 
+# Generating the 8-sample dataset takes minutes: run by make test-slow (and CI).
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):

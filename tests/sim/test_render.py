@@ -70,7 +70,9 @@ def _perturbed_water(water, factor):
     return replace(water, absorption_per_m=water.absorption_per_m * factor)
 
 
-@pytest.mark.parametrize("integrator, k, spp", [("beer-lambert", 6, 8), ("volpath", 8, 1024), ("volpathmis", 8, 512)])
+@pytest.mark.parametrize("integrator, k, spp", [("beer-lambert", 6, 8),
+                                                pytest.param("volpath", 8, 1024, marks=pytest.mark.slow),
+                                                pytest.param("volpathmis", 8, 512, marks=pytest.mark.slow)])
 def test_render_matches_analytic_model_in_pure_water(integrator, k, spp):
     resolved = resolve(_spec())
     results = _renders(resolved, integrator, k, spp)
@@ -182,7 +184,7 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     from colorshift.sim.render.render import render
 
     yaw = 35.0
-    spec = _spec(**{"camera__width": 40, "camera__height": 24, "render__spp": 64})
+    spec = _spec(**{"camera__width": 40, "camera__height": 24, "render__spp": 64, "render__sampler": "independent"})
     spec["objects"] = [{**spec["objects"][0], "yaw_deg": yaw, "size_m": [30.0, 9.0]}]
     resolved = resolve(spec)
     res = render(resolved, progress=False)
@@ -190,7 +192,9 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     pose = resolved.pose
     # Reference: the ray-plane intersection over a 16 x 16 grid inside each pixel. The renderer's
     # ground truth is the mean over the pixel's random samples, so it is compared with the
-    # sub-pixel mean using the sub-pixel variance / spp as its error: a Z-test per pixel.
+    # sub-pixel mean using the sub-pixel variance / spp as its error: a Z-test per pixel. That
+    # error holds for independent samples; the default stratified sampler (multijitter) must
+    # come closer still (checked at the end).
     sub, spp = 16, 64
     fine = resolved.pose.__class__(pose.origin, pose.forward, pose.up, pose.fov_deg,
                                    pose.width * sub, pose.height * sub)
@@ -217,6 +221,15 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     assert np.allclose(n, normal, atol=1e-4)
     # The range gradient across the image is what the slant makes it (a real gradient, not flat).
     assert gt["range"][12, 4] - gt["range"][12, 35] > 0.5  # yaw > 0 turns the right side towards us
+    # Stratified: the same mean, a smaller error than independent samples' (measured: mean z^2
+    # 0.0002 on this plane, against about 1 for independent samples).
+    spec["render"]["sampler"] = "multijitter"
+    strat = render(resolve(spec), progress=False).ground_truth
+    blocks = fields["range"].reshape(pose.height, sub, pose.width, sub)
+    mean, var = blocks.mean(axis=(1, 3)), blocks.var(axis=(1, 3))
+    both = valid & (strat["valid"] == 1.0)
+    z = (strat["range"] - mean)[both] / np.sqrt(var[both] / spp + (1e-6 * np.abs(mean[both])) ** 2)
+    assert np.mean(z * z) < 0.1 and np.abs(z).max() < 6.0
 
 
 def test_the_analytic_integrator_is_the_analytic_model_at_pixel_centres():

@@ -206,14 +206,19 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
               "z": t_fine * (d_fine @ pose.forward)}
     valid = gt["valid"] == 1.0
     assert valid.mean() > 0.95
-    for name, f in fields.items():
-        blocks = f.reshape(pose.height, sub, pose.width, sub)
-        mean, var = blocks.mean(axis=(1, 3)), blocks.var(axis=(1, 3))
-        z = (gt[name] - mean)[valid] / np.sqrt(var[valid] / spp + (1e-6 * np.abs(mean[valid])) ** 2)
+
+    def z_scores(values, name, mask):
+        """Per-pixel (value - sub-pixel mean) / its error for independent samples, and that error."""
+        blocks = fields[name].reshape(pose.height, sub, pose.width, sub)
+        mean, var = blocks.mean(axis=(1, 3))[mask], blocks.var(axis=(1, 3))[mask]
+        err = np.sqrt(var / spp + (1e-6 * np.abs(mean)) ** 2)
+        return (values[mask] - mean) / err, err
+
+    for name in fields:
+        z, err = z_scores(gt[name], name, valid)
         assert abs(z.mean()) < 0.3 and 0.5 < np.mean(z * z) < 2.0 and np.abs(z).max() < 6.0, name
         # Negative control: a ground truth 1 mm too short would fail.
-        z_bad = z - 1e-3 / np.sqrt(var[valid] / spp + (1e-6 * np.abs(mean[valid])) ** 2)
-        assert name != "range" or abs(z_bad.mean()) > 0.3
+        assert name != "range" or abs((z - 1e-3 / err).mean()) > 0.3
     sec = 1 / np.cos(resolved.illumination.sun_water_angle_rad)
     assert np.allclose(gt["sun_path"][valid], gt["depth"][valid] * sec, atol=1e-3)
     assert np.allclose(gt["path"], gt["sun_path"] + gt["range"], atol=1e-4)
@@ -225,10 +230,7 @@ def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     # 0.0002 on this plane, against about 1 for independent samples).
     spec["render"]["sampler"] = "multijitter"
     strat = render(resolve(spec), progress=False).ground_truth
-    blocks = fields["range"].reshape(pose.height, sub, pose.width, sub)
-    mean, var = blocks.mean(axis=(1, 3)), blocks.var(axis=(1, 3))
-    both = valid & (strat["valid"] == 1.0)
-    z = (strat["range"] - mean)[both] / np.sqrt(var[both] / spp + (1e-6 * np.abs(mean[both])) ** 2)
+    z, _ = z_scores(strat["range"], "range", valid & (strat["valid"] == 1.0))
     assert np.mean(z * z) < 0.1 and np.abs(z).max() < 6.0
 
 

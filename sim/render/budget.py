@@ -6,9 +6,11 @@ in :mod:`colorshift.sim.render.render` plus the float32 results and the processe
 ``pixels x channels x 36`` bytes. Dr.Jit's wavefront of one pass holds each sample's state
 (about ``WAVEFRONT_BYTES_PER_SAMPLE``; a measured order of magnitude for the LLVM backend, not a
 bound). The number of samples (pixels x spp) sets the time: about 1e7 per second per CPU core
-for ``beer-lambert``. ``full-transport`` keeps per sample its throughput and two radiances on every
-wavelength node of its quadrature (64 at most, about 200 floats): its passes are smaller
-(``SAMPLES_PER_PASS_BY_INTEGRATOR``) and its wavefront bytes larger.
+for ``beer-lambert``. ``full-transport`` keeps per sample its throughput on every wavelength node of its
+quadrature (64 at most, about 80 floats with the rest of a path's state) and, while it compacts
+its wavefront to the live paths, a second copy of that state: its passes are smaller
+(``SAMPLES_PER_PASS_BY_INTEGRATOR``; at 960 x 540, 16 spp a pass of 1e6 samples took 36 s, of
+5e5 37 s, of 2.5e5 44 s and of 4e6 65 s) and its wavefront bytes larger.
 
 The defaults (8 GiB, 2^32 samples) are raised with ``colorshift render --max-memory-gib`` /
 ``--max-samples`` or the environment variables ``COLORSHIFT_MAX_MEMORY_GIB`` /

@@ -119,6 +119,36 @@ def test_same_seed_same_image_and_another_seed_differs():
 TURBID = {"type": "3C"}
 
 
+def test_compacting_the_live_paths_changes_no_pixel(monkeypatch):
+    """full-transport compacts its wavefront to the live paths after every vertex and gathers
+    their random numbers (integrators/full_transport.py, _Lanes): the image must be the one the
+    uncompacted loop makes from the same seed, to float rounding. Turbid water with a floor, so
+    that paths reach Russian roulette (vertex 8) and the wavefront shrinks many times. Negative
+    control: another seed moves the pixels by far more than the tolerance."""
+    import drjit as dr
+
+    from colorshift.sim.render.integrators import full_transport
+    from colorshift.sim.render.render import render
+
+    resolved = _scattering_scene(TURBID, floor=True)
+    compacted = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
+    other_seed = render(resolved, integrator="full-transport", spp=4, seed=6, progress=False)
+
+    def keep_every_lane(self, alive):
+        return True if dr.any(alive) else None
+
+    monkeypatch.setattr(full_transport._Lanes, "compact", keep_every_lane)
+    whole = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
+    for name in compacted.linear:
+        a, b, c = compacted.linear[name], whole.linear[name], other_seed.linear[name]
+        scale = np.abs(b).max()
+        assert scale > 0
+        assert np.abs(a - b).max() < 1e-5 * scale, name
+        assert np.abs(c - b).max() > 1e-2 * scale, name
+
+
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("water", [CLEAR, TURBID], ids=["pure", "3C"])
 def test_full_transport_agrees_with_volpathmis(water):

@@ -119,20 +119,24 @@ def test_same_seed_same_image_and_another_seed_differs():
 TURBID = {"type": "3C"}
 
 
-def test_compacting_the_live_paths_changes_no_pixel(monkeypatch):
+@pytest.mark.parametrize("max_depth", [64, 4])
+def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
     """full-transport compacts its wavefront to the live paths after every vertex and gathers
     their random numbers (integrators/full_transport.py, _Lanes): the image must be the one the
     uncompacted loop makes from the same seed, to float rounding. Turbid water with a floor, so
-    that paths reach Russian roulette (vertex 8) and the wavefront shrinks many times. Negative
-    control: another seed moves the pixels by far more than the tolerance."""
+    that paths reach Russian roulette (vertex 8) and the wavefront shrinks many times; and
+    max_depth 4, where the loop ends with paths still alive (their last vertex's light was once
+    lost, 7 % at max_depth 3). Negative control: another seed moves the pixels by far more than
+    the tolerance."""
     import drjit as dr
 
-    from colorshift.sim.render.integrators import full_transport
     from colorshift.sim.render.render import render
 
-    resolved = _scattering_scene(TURBID, floor=True)
+    resolved = _scattering_scene(TURBID, floor=True, max_depth=max_depth)
     compacted = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
     other_seed = render(resolved, integrator="full-transport", spp=4, seed=6, progress=False)
+    # Imported once a render has chosen Mitsuba's variant (the module subclasses its classes).
+    from colorshift.sim.render.integrators import full_transport
 
     def keep_every_lane(self, alive):
         return True if dr.any(alive) else None

@@ -36,9 +36,17 @@ the path's spectral throughput on the fixed wavelength quadrature of
   mixture (:func:`common.sample_object_direction`; the balance weights of the disk and the
   window use the mixture's pdf too): the next vertex's sunlight passes the forward peak, and a
   path must not meet that peak only by chance;
-* **Russian roulette** from vertex ``rr_depth`` (8) on, survival min(max_i beta_i / beta_1, 0.95)
-  with beta_i the throughput that reached the vertex (before the new direction's weight) and
-  beta_1 that of the first vertex, weight 1 / survival (unbiased). The usual survival, max_i
+* **Russian roulette** from vertex ``rr_depth`` (8) on, survival
+  min(max_i beta_i / beta_1 * exp(sigma sec(theta_sun) (z_1 - z)), 0.95) with beta_i the
+  throughput that reached the vertex (before the new direction's weight), beta_1 that of the
+  first vertex, z and z_1 their depths, weight 1 / survival (unbiased for any survival). The
+  exponential is the gain in direct sunlight between the two depths at the band's lowest
+  attenuation sigma: in turbid water the light at depth comes down long chains of forward
+  scattering from the surface, a path traced back from the camera has to climb them while its
+  throughput falls, and roulette on the throughput alone ended most of the climbing paths
+  (3C, thesis scene: 46 % of the light by paths of more than 8 segments; relative pixel
+  variance 77 and 190 in two 16-seed batches, 26 and 46 with the gain, at the same time; Jerlov
+  I unchanged, 0.014). The usual survival, max_i
   beta_i after the new direction, made fireflies: a direction drawn around the sun has a small
   weight that the next vertex's sunlight through the forward peak makes up for, and roulette
   lifted its survivors (and those of dark objects' paths) to a throughput near 1 (scene family
@@ -192,6 +200,9 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
         # The sun lobe only helps where a later vertex scatters sunlight.
         self.lobe = self.sun_lobe if (self.scatters and self.use_sun) else 0.0
+        # Russian roulette's gain per metre climbed (module docstring): direct sunlight at the
+        # band's lowest attenuation; the sky's window is near the zenith, sec ~ 1.
+        self.rr_gain_per_m = self.rate * (consts.sun_sec if self.use_sun else 1.0)
         self.ready = True
 
     def aov_names(self):
@@ -317,7 +328,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         cur = mi.Ray3f(ray.o, ray.d)
         alive = mi.Bool(active)
         from_water, last_pdf = mi.Bool(False), mi.Float(0.0)    # the last vertex: in water, its phase pdf
-        reference = mi.Float(0.0)
+        reference, reference_depth = mi.Float(0.0), mi.Float(0.0)
         # Vertex k (1-based) lights its path with k + 1 segments: allowed while k + 1 <= max_depth.
         for depth in range(max(self.max_depth - 1, 1)):
             # This vertex's radiance per source and node, folded into the channels at the end of
@@ -415,17 +426,21 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             if depth == 0:
                 # The throughput that reached the first vertex, the scale of the pixel's value.
                 reference = dr.select(vertex, m * weight, 0.0)
+                reference_depth = dr.maximum(-x.z, 0.0)
             for i in range(self.n):
                 water_weight = ph[i] * inv_pdf if self.scatters else 1.0
                 amp[i] = dr.select(on_object, amp[i] * (rho[i] * obj_factor), amp[i] * water_weight)
             if depth + 1 >= self.rr_depth:
                 # Survival from the throughput that reached this vertex (m, before the new
-                # direction's weight) relative to the first vertex's; any survival probability
-                # keeps the estimate unbiased. Not max_i beta_i after the new direction, as usual:
+                # direction's weight) relative to the first vertex's, times the gain in direct
+                # sunlight since the first vertex (the exponent clipped: q is capped anyway);
+                # any survival probability keeps the estimate unbiased. Not max_i beta_i after the new direction, as usual:
                 # a direction drawn around the sun has a small weight that the next vertex's
                 # sunlight through the forward peak makes up for, and roulette on it would turn
                 # the survivors into fireflies; likewise paths from dark objects.
-                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30), RR_MAX_SURVIVAL)
+                climbed = reference_depth - dr.maximum(-x.z, 0.0)
+                gain = dr.exp(dr.minimum(self.rr_gain_per_m * climbed, 30.0))
+                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, RR_MAX_SURVIVAL)
                 survive = (lanes.next_1d() < q) & (q > 0)
                 vertex &= survive
                 weight = dr.select(vertex, weight / q, weight)
@@ -433,13 +448,13 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             cur = mi.Ray3f(origin, d_new)
             alive = vertex
             sampler.schedule_state()
-            dr.eval(acc, amp, path, weight, cur, alive, from_water, last_pdf, reference)
+            dr.eval(acc, amp, path, weight, cur, alive, from_water, last_pdf, reference, reference_depth)
             keep = lanes.compact(alive)
             if keep is None:
                 break
             if keep is not True:
-                amp, path, weight, cur, from_water, last_pdf, reference = _gather(
-                    (amp, path, weight, cur, from_water, last_pdf, reference), keep)
+                amp, path, weight, cur, from_water, last_pdf, reference, reference_depth = _gather(
+                    (amp, path, weight, cur, from_water, last_pdf, reference, reference_depth), keep)
                 alive = mi.Bool(True)
         # The last vertex's scatters into acc are still pending: Mitsuba's film would read acc
         # without them (measured: 7 % of the light lost at max_depth 3).

@@ -434,10 +434,11 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 # Survival from the throughput that reached this vertex (m, before the new
                 # direction's weight) relative to the first vertex's, times the gain in direct
                 # sunlight since the first vertex (the exponent clipped: q is capped anyway);
-                # any survival probability keeps the estimate unbiased. Not max_i beta_i after the new direction, as usual:
-                # a direction drawn around the sun has a small weight that the next vertex's
-                # sunlight through the forward peak makes up for, and roulette on it would turn
-                # the survivors into fireflies; likewise paths from dark objects.
+                # any survival probability keeps the estimate unbiased. Not max_i beta_i after
+                # the new direction, as usual: a direction drawn around the sun has a small
+                # weight that the next vertex's sunlight through the forward peak makes up for,
+                # and roulette on it would turn the survivors into fireflies; likewise paths
+                # from dark objects.
                 climbed = reference_depth - dr.maximum(-x.z, 0.0)
                 gain = dr.exp(dr.minimum(self.rr_gain_per_m * climbed, 30.0))
                 q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, RR_MAX_SURVIVAL)

@@ -3,12 +3,13 @@
 1. **Converged agreement** with ``volpathmis`` (max_depth 64, the same binned 550 nm phase
    table) on region means of the thesis scene 8.3 m / 2.0 m: object (every valid pixel that is
    not sand), sand and open water (no object), per image and channel, for pure, I, III, 3C, 9C.
-   Each integrator renders two halves with different seeds; the standard error of a region
-   mean is |a - b| / 2 per half pair, combined over both integrators; the figure is the relative
-   difference (goal: within 0.5 %) and its Z.
+   Each integrator renders 8 images with independent seeds; the standard error of a region mean
+   is the spread of its 8 values, combined over both integrators; the figures are the relative
+   difference (goal: within 0.5 %), its Z and each integrator's relative standard error (the
+   difference is resolved to about twice the larger one).
 2. **Efficiency** 1/(MSE t) against volpathmis in I and 3C: each integrator at a fixed spp,
-   timed, repeated with different seeds; MSE against its own converged reference of part 1 (its
-   variance, from the halves, subtracted), relative to the mean squared signal, averaged over
+   timed, repeated with different seeds; MSE against its own converged reference of part 1 (the
+   variance of that mean of 8 seeds subtracted), relative to the mean squared signal, averaged over
    the channels (goals: >= 100 x in I, >= 30 x in 3C).
 3. **Multiple scattering** in I, III, 3C: the image fraction per channel that full-transport
    has beyond (a) the direct light and light scattered once along the camera ray
@@ -86,38 +87,51 @@ def _region_means(img, masks):
     return np.array(out)
 
 
-def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, spp=(1024, 4096), log=print):
-    """Part 1; also returns the references for part 2."""
+def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, spp=(4096, 16384), seeds=8,
+              log=print):
+    """Part 1; also returns the references for part 2.
+
+    Each integrator renders ``seeds`` images with independent seeds, spp[k] / seeds samples each;
+    a region mean's standard error is the spread of its ``seeds`` values (seeds - 1 degrees of
+    freedom). Two halves (one degree of freedom) were used before 2026-12-24: in 3C volpathmis's
+    heavy-tailed samples made that error far too small now and then, and a 50-80 % difference in
+    sand looked like |Z| 8-15 where eight seeds show |Z| < 1."""
     rows, refs = [], {}
     for water in waters:
         r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
         cache: dict = {}
-        halves, times, masks = {}, {}, None
+        images, times, masks = {}, {}, None
         for integ, n in zip(("full-transport", "volpathmis"), spp):
-            a, ta = _run(r, integ, n // 2, 9001, cache)
-            b, tb = _run(r, integ, n // 2, 9002, cache)
-            masks = region_masks(a)
-            halves[integ] = (stack(a), stack(b))
-            times[integ] = ta + tb
-        ft = [_region_means(x, masks) for x in halves["full-transport"]]
-        vp = [_region_means(x, masks) for x in halves["volpathmis"]]
-        m_ft, m_vp = (ft[0] + ft[1]) / 2, (vp[0] + vp[1]) / 2
-        se = np.sqrt(((ft[0] - ft[1]) / 2) ** 2 + ((vp[0] - vp[1]) / 2) ** 2)
+            runs = [_run(r, integ, max(n // seeds, 1), 9001 + k, cache) for k in range(seeds)]
+            # One set of regions for every render: a pixel on a border is classified from its
+            # samples' mean ground truth, which differs from render to render (measured: sand
+            # and open water 1-2 % apart in Jerlov I with each render's own regions).
+            masks = region_masks(runs[0][0]) if masks is None else masks
+            images[integ] = np.array([stack(res) for res, _ in runs])
+            times[integ] = sum(t for _, t in runs)
+        region = {k: np.array([_region_means(img, masks) for img in v]) for k, v in images.items()}
+        (m_ft, se_ft), (m_vp, se_vp) = ((x.mean(axis=0), x.std(axis=0, ddof=1) / np.sqrt(seeds))
+                                        for x in (region["full-transport"], region["volpathmis"]))
+        se = np.sqrt(se_ft ** 2 + se_vp ** 2)
         rel = m_ft / m_vp - 1
         z = (m_ft - m_vp) / np.maximum(se, 1e-30)
-        for k, region in enumerate(REGIONS):
+        for k, name in enumerate(REGIONS):
             if np.all(np.isnan(rel[k])):
                 continue
-            rows.append({"water": water, "region": region, "relative_difference": np.round(rel[k], 4).tolist(),
-                         "z": np.round(z[k], 2).tolist(), "max_abs_relative": float(np.nanmax(np.abs(rel[k])))})
-            log(f"  {water:>4} {region:<10} full-transport / volpathmis - 1: "
-                f"{np.array2string(rel[k].ravel(), precision=4)}  max |Z| {np.nanmax(np.abs(z[k])):.1f}")
-        refs[water] = {k: ((h[0] + h[1]) / 2, (h[0] - h[1]) ** 2 / 4) for k, h in halves.items()}
+            rows.append({"water": water, "region": name, "relative_difference": np.round(rel[k], 4).tolist(),
+                         "z": np.round(z[k], 2).tolist(), "max_abs_relative": float(np.nanmax(np.abs(rel[k]))),
+                         "relative_se": {"full-transport": float(np.nanmax(se_ft[k] / m_ft[k])),
+                                         "volpathmis": float(np.nanmax(se_vp[k] / m_vp[k]))}})
+            log(f"  {water:>4} {name:<10} full-transport / volpathmis - 1: "
+                f"{np.array2string(rel[k].ravel(), precision=4)}  max |Z| {np.nanmax(np.abs(z[k])):.1f}; "
+                f"relative standard error up to {np.nanmax(se_ft[k] / m_ft[k]):.2%} (full-transport), "
+                f"{np.nanmax(se_vp[k] / m_vp[k]):.2%} (volpathmis)")
+        refs[water] = {k: (v.mean(axis=0), v.var(axis=0, ddof=1) / seeds) for k, v in images.items()}
         refs[water]["_resolved"] = r
         refs[water]["_cache"] = cache
         log(f"  {water:>4} reference time: full-transport {times['full-transport']:.1f} s ({spp[0]} spp), "
-            f"volpathmis {times['volpathmis']:.1f} s ({spp[1]} spp)")
-    return {"width": width, "height": height, "spp": list(spp), "rows": rows}, refs
+            f"volpathmis {times['volpathmis']:.1f} s ({spp[1]} spp), {seeds} seeds each")
+    return {"width": width, "height": height, "spp": list(spp), "seeds": seeds, "rows": rows}, refs
 
 
 def _relative_mse(img, ref, ref_var):
@@ -249,7 +263,7 @@ def sun_lobe(*, width=160, height=90, spp=64, log=print):
 
 def run(*, quick: bool, log=print) -> dict:
     if quick:
-        conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), log=log)
+        conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), seeds=4, log=log)
         eff = efficiency(refs, spp=(4, 16), repeats=2, log=log)
         ms = multiple_scattering(width=24, height=16, spp=32, log=log)
         pair = large_pair(width=320, height=180, spp=4, log=log)

@@ -10,7 +10,9 @@
 2. **Efficiency** 1/(MSE t) against volpathmis in I and 3C: each integrator at a fixed spp,
    timed, repeated with different seeds; MSE against its own converged reference of part 1 (the
    variance of that mean of 8 seeds subtracted), relative to the mean squared signal, averaged over
-   the channels (goals: >= 100 x in I, >= 30 x in 3C).
+   the channels (goals: >= 100 x in I, >= 30 x in 3C). At 40 x 24 a full-transport render's
+   fixed cost is most of its time, so the full run measures Jerlov I at 160 x 90 too
+   (:func:`efficiency_at_size`).
 3. **Multiple scattering** in I, III, 3C: the image fraction per channel that full-transport
    has beyond (a) the direct light and light scattered once along the camera ray
    (full-transport with max_depth = 2) and (b) ``beer-lambert`` (single scattering and one
@@ -168,6 +170,15 @@ def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
     return out
 
 
+def efficiency_at_size(*, water="I", width=160, height=90, spp=(1024, 4096), log=print):
+    """Part 2 at a larger image: references (part 1's method, 8 seeds) and the efficiency of
+    ``water`` at width x height. At 40 x 24 a 16 spp full-transport render (15 360 samples) is
+    mostly fixed cost (about 38 us a sample against 4 us at 480 x 270)."""
+    log(f"  efficiency at {width} x {height}, Jerlov {water}:")
+    conv, refs = converged(waters=(water,), width=width, height=height, spp=spp, log=log)
+    return {"converged_agreement": conv, "efficiency": efficiency(refs, waters=(water,), log=log)}
+
+
 def multiple_scattering(*, waters=("I", "III", "3C"), width=40, height=24, spp=256, log=print):
     out = {}
     for water in waters:
@@ -272,12 +283,16 @@ def run(*, quick: bool, log=print) -> dict:
     else:
         conv, refs = converged(log=log)
         eff = efficiency(refs, log=log)
+        eff_large = efficiency_at_size(log=log)
         ms = multiple_scattering(log=log)
         pair = large_pair(log=log)
         disk = sun_disk(log=log)
         lobe = sun_lobe(log=log)
-    return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
-            "sun_disk": disk, "sun_lobe": lobe}
+    out = {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
+           "sun_disk": disk, "sun_lobe": lobe}
+    if not quick:
+        out["efficiency_160x90"] = eff_large
+    return out
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -95,9 +95,11 @@ def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, s
 
     Each integrator renders ``seeds`` images with independent seeds, spp[k] / seeds samples each;
     a region mean's standard error is the spread of its ``seeds`` values (seeds - 1 degrees of
-    freedom). Two halves (one degree of freedom) were used before 2026-12-24: in 3C volpathmis's
-    heavy-tailed samples made that error far too small now and then, and a 50-80 % difference in
-    sand looked like |Z| 8-15 where eight seeds show |Z| < 1."""
+    freedom). Two halves (one degree of freedom) were used before 2026-12-24: in 3C both
+    integrators' sand means are heavy-tailed (rare, very bright samples), and a 50-80 % difference
+    in sand looked like |Z| 8-15 where eight seeds show errors of about 10 % (README)."""
+    if int(seeds) < 2 or any(int(n) < seeds for n in spp):
+        raise ValueError(f"converged: seeds must be at least 2 and at most each spp (got seeds={seeds}, spp={spp})")
     rows, refs = [], {}
     for water in waters:
         r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])

@@ -10,9 +10,10 @@
 2. **Efficiency** 1/(MSE t) against volpathmis in I and 3C: each integrator at a fixed spp,
    timed, repeated with different seeds; MSE against its own converged reference of part 1 (the
    variance of that mean of 8 seeds subtracted), relative to the mean squared signal, averaged over
-   the channels (goals: >= 100 x in I, >= 30 x in 3C). At 40 x 24 a full-transport render's
-   fixed cost is most of its time, so the full run measures Jerlov I at 160 x 90 too
-   (:func:`efficiency_at_size`).
+   the channels (goals: >= 100 x in I, >= 30 x in 3C). A figure whose references' own variance
+   is more than REFERENCE_SHARE_MAX of a raw squared error is flagged as not usable. At 40 x 24
+   a full-transport render's fixed cost is most of its time, so the full run measures Jerlov I
+   at 160 x 90 too (:func:`efficiency_at_size`).
 3. **Multiple scattering** in I, III, 3C: the image fraction per channel that full-transport
    has beyond (a) the direct light and light scattered once along the camera ray
    (full-transport with max_depth = 2) and (b) ``beer-lambert`` (single scattering and one
@@ -139,20 +140,31 @@ def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, s
 
 
 def _relative_mse(img, ref, ref_var):
-    err = ((img - ref) ** 2 - ref_var).mean(axis=(1, 2))
-    return float(np.mean(err / (ref ** 2).mean(axis=(1, 2))))
+    """(relative MSE with the reference's variance subtracted, that variance's share of the raw
+    squared error)."""
+    raw = ((img - ref) ** 2).mean(axis=(1, 2))
+    err = raw - ref_var.mean(axis=(1, 2))
+    return float(np.mean(err / (ref ** 2).mean(axis=(1, 2)))), float(ref_var.mean() / max(raw.mean(), 1e-300))
 
 
 def _timed_mse(resolved, integrator, spp, repeats, ref, ref_var, cache):
-    """(median relative MSE against ``ref``, median render seconds) of ``repeats`` renders with
-    other seeds, after one untimed render that compiles the kernels."""
+    """(median relative MSE against ``ref``, median render seconds, median share of the raw
+    squared error that was the reference's own variance) of ``repeats`` renders with other
+    seeds, after one untimed render that compiles the kernels."""
     _run(resolved, integrator, spp, 1, cache)
-    mse, times = [], []
+    mse, share, times = [], [], []
     for k in range(repeats):
         img, t = _run(resolved, integrator, spp, 100 + k, cache)
-        mse.append(_relative_mse(stack(img), ref, ref_var))
+        m, f = _relative_mse(stack(img), ref, ref_var)
+        mse.append(m)
+        share.append(f)
         times.append(t)
-    return float(np.median(mse)), float(np.median(times))
+    return float(np.median(mse)), float(np.median(times)), float(np.median(share))
+
+
+# Above this share of the raw squared error the subtracted reference variance decides the MSE,
+# and the efficiency is not a usable figure (heavy-tailed references, too few of their samples).
+REFERENCE_SHARE_MAX = 0.25
 
 
 def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
@@ -162,13 +174,18 @@ def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
         res = {}
         for integ, n in zip(("full-transport", "volpathmis"), spp):
             res[integ] = _timed_mse(r, integ, n, repeats, *refs[water][integ], cache)
-        eff = {k: 1.0 / (m * t) for k, (m, t) in res.items()}
+        eff = {k: 1.0 / (m * t) for k, (m, t, _) in res.items()}
         ratio = eff["full-transport"] / eff["volpathmis"]
+        share = {k: v[2] for k, v in res.items()}
+        usable = all(0.0 <= f <= REFERENCE_SHARE_MAX for f in share.values()) and all(v[0] > 0 for v in res.values())
         out[water] = {"spp": list(spp), "relative_mse": {k: v[0] for k, v in res.items()},
-                      "time_s": {k: v[1] for k, v in res.items()}, "efficiency_ratio": ratio}
+                      "time_s": {k: v[1] for k, v in res.items()}, "efficiency_ratio": ratio,
+                      "reference_variance_share": share, "usable": usable}
         log(f"  {water:>4} 1/(MSE t): full-transport / volpathmis = {ratio:.1f} "
             f"(MSE {res['full-transport'][0]:.2e} in {res['full-transport'][1]:.2f} s at {spp[0]} spp; "
-            f"{res['volpathmis'][0]:.2e} in {res['volpathmis'][1]:.2f} s at {spp[1]} spp)")
+            f"{res['volpathmis'][0]:.2e} in {res['volpathmis'][1]:.2f} s at {spp[1]} spp; the references' "
+            f"own variance {share['full-transport']:.0%} and {share['volpathmis']:.0%} of the squared error"
+            + ("" if usable else f": above {REFERENCE_SHARE_MAX:.0%}, not a usable figure") + ")")
     return out
 
 

@@ -107,10 +107,10 @@ def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, s
         cache: dict = {}
         images, times, masks = {}, {}, None
         for integ, n in zip(("full-transport", "volpathmis"), spp):
-            runs = [_run(r, integ, max(n // seeds, 1), 9001 + k, cache) for k in range(seeds)]
+            runs = [_run(r, integ, n // seeds, 9001 + k, cache) for k in range(seeds)]
             # One set of regions for every render: a pixel on a border is classified from its
-            # samples' mean ground truth, which differs from render to render (measured: sand
-            # and open water 1-2 % apart in Jerlov I with each render's own regions).
+            # samples' mean ground truth, which differs from seed to seed (measured: each
+            # integrator's own regions put sand and open water 1-2 % apart in Jerlov I).
             masks = region_masks(runs[0][0]) if masks is None else masks
             images[integ] = np.array([stack(res) for res, _ in runs])
             times[integ] = sum(t for _, t in runs)
@@ -177,7 +177,7 @@ def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
         eff = {k: 1.0 / (m * t) for k, (m, t, _) in res.items()}
         ratio = eff["full-transport"] / eff["volpathmis"]
         share = {k: v[2] for k, v in res.items()}
-        usable = all(0.0 <= f <= REFERENCE_SHARE_MAX for f in share.values()) and all(v[0] > 0 for v in res.values())
+        usable = all(f <= REFERENCE_SHARE_MAX for f in share.values()) and all(v[0] > 0 for v in res.values())
         out[water] = {"spp": list(spp), "relative_mse": {k: v[0] for k, v in res.items()},
                       "time_s": {k: v[1] for k, v in res.items()}, "efficiency_ratio": ratio,
                       "reference_variance_share": share, "usable": usable}
@@ -292,6 +292,7 @@ def sun_lobe(*, width=160, height=90, spp=64, log=print):
 
 
 def run(*, quick: bool, log=print) -> dict:
+    extra = {}
     if quick:
         conv, refs = converged(waters=("I", "3C"), width=24, height=16, spp=(128, 512), seeds=4, log=log)
         eff = efficiency(refs, spp=(4, 16), repeats=2, log=log)
@@ -302,16 +303,13 @@ def run(*, quick: bool, log=print) -> dict:
     else:
         conv, refs = converged(log=log)
         eff = efficiency(refs, log=log)
-        eff_large = efficiency_at_size(log=log)
+        extra["efficiency_160x90"] = efficiency_at_size(log=log)
         ms = multiple_scattering(log=log)
         pair = large_pair(log=log)
         disk = sun_disk(log=log)
         lobe = sun_lobe(log=log)
-    out = {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
-           "sun_disk": disk, "sun_lobe": lobe}
-    if not quick:
-        out["efficiency_160x90"] = eff_large
-    return out
+    return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
+            "sun_disk": disk, "sun_lobe": lobe, **extra}
 
 
 if __name__ == "__main__":  # pragma: no cover

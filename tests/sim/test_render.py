@@ -180,6 +180,30 @@ def test_no_nan_or_inf_in_a_full_scene(integrator):
     assert all(np.all(v >= 0) for v in res.linear.values())
 
 
+def test_distance_sampling_stays_finite_when_the_sampler_returns_exactly_one():
+    """Mitsuba's multijitter sampler can return u = 1.0 (the sloping-reef family at 480 x 270,
+    128 spp: 3 NaN pixels, from s = -log(1 - u) / rate on rays that leave the scene)."""
+    from colorshift.sim.render.variants import use_variant
+
+    use_variant("auto")
+    import drjit as dr
+    import mitsuba as mi
+
+    from colorshift.sim.render.integrators.common import sample_distance
+
+    rate, t_end = 0.0896, mi.Float([334.6, 1e5, 2.0, 2.0])
+    u = mi.Float([1.0, 1.0, 1.0, 0.5])
+    s, inv_pdf = sample_distance(rate, t_end, u)
+    s, inv_pdf = np.asarray(s), np.asarray(inv_pdf)
+    assert np.all(np.isfinite(s)) and np.all(np.isfinite(inv_pdf)) and np.all(inv_pdf > 0)
+    assert np.all(s <= np.asarray(t_end) * (1 + 1e-6))
+    # u = 0.5 is the median of the truncated exponential on [0, 2 m].
+    assert s[3] == pytest.approx(-np.log(1 - 0.5 * (1 - np.exp(-rate * 2.0))) / rate, rel=1e-5)
+    # Negative control: the same formula without the clamp is infinite at u = 1 on a long ray.
+    norm = 1.0 - dr.exp(-rate * t_end)
+    assert not np.isfinite(np.asarray(-dr.log(1.0 - u * norm) / rate)[1])
+
+
 def test_ground_truth_of_a_slanted_plane_matches_ray_plane_intersection():
     from colorshift.sim.render.render import render
 

@@ -42,7 +42,7 @@ from colorshift.sim.render.light_tables import LightTables
 from colorshift.sim.render.water_phase import DrJitPhase
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants, camera_distance,
                                                       ground_truth, lerp_table, path_index, primary_hit,
-                                                      sample_object_direction)
+                                                      sample_distance, sample_object_direction)
 
 
 class BeerLambertIntegrator(mi.SamplingIntegrator):
@@ -136,9 +136,7 @@ class BeerLambertIntegrator(mi.SamplingIntegrator):
         return dr.select(pi.is_valid(), dr.minimum(pi.t, to_surface), dr.minimum(to_surface, self.far))
 
     def _sample_distance(self, t_end, u):
-        norm = 1.0 - dr.exp(-self.rate * t_end)
-        s = -dr.log(1.0 - u * norm) / self.rate
-        return s, norm / (self.rate * dr.exp(-self.rate * s))
+        return sample_distance(self.rate, t_end, u)
 
     def _light_object(self, acc, scene, sampler, si, n, mat, extra_path, weight, active, sun_table, sky_table,
                       pair=None, parts=None):

@@ -11,8 +11,8 @@ from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Key
 
 REEF_NOTE = ("A reef generator (`sim/scene/shapes/`): deterministic by `seed`, at most `max_faces` triangles, "
-             "a closed (watertight) mesh" + " unless it is `ripples` (an open height field); solids grow along +z "
-             "from `base_m` unless tilted.")
+             "a closed (watertight) mesh" + " (`colonies`: one per colony) unless it is `ripples` (an open height "
+             "field); solids grow along +z from `base_m` unless tilted.")
 
 SHIPPED = [
     ("smoke.toml", "64 x 36, 8 spp: a wall and a ColorChecker; renders in about a second (tests)."),
@@ -43,6 +43,8 @@ def _default(key: Key) -> str:
         return f'`"{key.default}"`'
     if isinstance(key.default, bool):
         return f"`{str(key.default).lower()}`"
+    if isinstance(key.default, list) and all(isinstance(v, str) for v in key.default):
+        return "`[" + ", ".join(f'"{v}"' for v in key.default) + "]`"     # as TOML writes it
     return f"`{key.default}`"
 
 

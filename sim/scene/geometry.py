@@ -201,19 +201,21 @@ def user_mesh(obj: dict, camera: dict, rng, *, base_dir: str = ".") -> list[Part
     return [Part(m, obj["material"])]
 
 
-def reef(obj: dict, camera: dict, rng) -> list[Part]:
-    """A kind of :mod:`colorshift.sim.scene.shapes` (reef corals, rock, rubble, ripples)."""
-    from colorshift.sim.scene.shapes import build_mesh
+def reef(obj: dict, camera: dict, rng, *, surface=None) -> list[Part]:
+    """A kind of :mod:`colorshift.sim.scene.shapes` (reef corals, rock, rubble, ripples, colonies);
+    a colony field is one part per colony, so that ``mix_pattern = "whole"`` colours each alike."""
+    from colorshift.sim.scene.shapes import build_pieces
 
-    return [Part(build_mesh(obj, rng), obj["material"])]
+    return [Part(piece, obj["material"]) for piece in build_pieces(obj, rng, surface=surface)]
 
 
 BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sphere": sphere, "sand": sand, "line": line,
             "colorchecker": colorchecker, "plane": plane}
 
 
-def build(obj: dict, camera: dict, *, base_dir: str = ".") -> list[Part]:
-    """Meshes of one ``[[objects]]`` entry (already checked by :mod:`colorshift.sim.scene.spec`)."""
+def build(obj: dict, camera: dict, *, base_dir: str = ".", surfaces=None) -> list[Part]:
+    """Meshes of one ``[[objects]]`` entry (already checked by :mod:`colorshift.sim.scene.spec`);
+    ``surfaces``: ``{name: (n, 3) world vertices}`` of the objects built before it (for ``on``)."""
     from colorshift.sim.scene.shapes import SCHEMAS
 
     rng = np.random.Generator(np.random.PCG64(obj["seed"]))
@@ -226,7 +228,13 @@ def build(obj: dict, camera: dict, *, base_dir: str = ".") -> list[Part]:
     if obj["kind"] == "mesh":
         parts = user_mesh(obj, camera, rng, base_dir=base_dir)
     elif obj["kind"] in SCHEMAS:
-        parts = reef(obj, camera, rng)
+        surface = None
+        if obj.get("on"):
+            if not surfaces or obj["on"] not in surfaces:
+                raise InputError(f"{obj['kind']}: on = {obj['on']!r} names no earlier object; objects before it: "
+                                 + (", ".join(repr(n) for n in surfaces) if surfaces else "none"))
+            surface = np.asarray(surfaces[obj["on"]]) - shift     # into the frame the field is built in
+        parts = reef(obj, camera, rng, surface=surface)
     else:
         parts = BUILDERS[obj["kind"]](obj, camera, rng)
     if anchor is not None:

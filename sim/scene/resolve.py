@@ -144,9 +144,12 @@ def resolve(spec: dict) -> ResolvedScene:
     names: list[str] = []
     spectra: list[np.ndarray] = []
     meshes: list[SceneMesh] = []
+    surfaces: dict[str, np.ndarray] = {}     # named objects' vertices, for a later object's "on"
     for i, obj in enumerate(spec["objects"]):
         built = geometry.build({**obj, "material": _relative_to(base_dir, obj["material"])}, cam,
-                               base_dir=base_dir or ".")
+                               base_dir=base_dir or ".", surfaces=surfaces)
+        if obj["name"] and obj["name"] not in surfaces:
+            surfaces[obj["name"]] = np.concatenate([np.asarray(p.mesh.vertices) for p in built])
         for part in _textured(built, obj, base_dir, where=f"objects.{i}"):
             key = str(part.material)
             if key not in names:

@@ -171,9 +171,10 @@ _OBJECT_COMMON = {
     "patch_m": Key("float", 0.3, "material_mix: typical patch size, m (kind = colorchecker has its own patch_m, "
                    "the board's pitch, which then sizes a mix too).", 0.001, 1000.0),
     "mix_pattern": Key("str", "noise", "material_mix: how patches are laid out: noise (argmax of seeded "
-                       "multi-scale noise fields, patches of about patch_m, fractions exact to 1 %) or "
+                       "multi-scale noise fields, patches of about patch_m, fractions exact to 1 %), "
                        "dead-leaves (occluding discs of radius patch_min_m to patch_m with density r^-3, "
-                       "scale invariant like natural images; fractions in expectation).",
+                       "scale invariant like natural images; fractions in expectation) or whole (each part one "
+                       "material, drawn with the fractions: one per colony of kind = colonies).",
                        choices=MIX_PATTERNS),
     "patch_min_m": Key("float", 0.01, "material_mix with mix_pattern = dead-leaves: the smallest leaf radius, m "
                        "(below the mesh's face size it changes nothing; it must be below patch_m).", 0.0005, 100.0),
@@ -430,6 +431,10 @@ def check_scene_dict(raw: dict) -> dict:
                              f"choose one of: {', '.join(OBJECT_KINDS)}")
         spec["objects"].append(_fill(f"objects.{i}", obj, {**_OBJECT_COMMON, **OBJECT_SCHEMAS[kind]}))
     for i, obj in enumerate(spec["objects"]):
+        on = obj.get("on")
+        if on and on not in [o["name"] for o in spec["objects"][:i]]:
+            earlier = ", ".join(repr(o["name"]) for o in spec["objects"][:i] if o["name"]) or "none with a name"
+            raise InputError(f"objects.{i}.on = {on!r} names no earlier object; named objects before it: {earlier}")
         size = obj.get("size_m")
         if size is not None and not all(SIZE_M[0] < v <= SIZE_M[1] for v in size):
             raise InputError(f"objects.{i}.size_m = {size!r}: both extents must be > {SIZE_M[0]:g} and "

@@ -24,6 +24,10 @@ scale-invariant dead leaves model', Int. J. Comput. Vision 41, 35-59 (2001), DOI
 10.1023/A:1011109015675). It fills the scales between the object and the pixel, which the
 noise-field pattern (wavelengths >= patch_m / 4) leaves smooth. The area fractions then match the
 palette in expectation, not exactly (a few large leaves carry much of the area).
+
+``pattern = "whole"`` gives every face of a part the same material, one draw from the palette's
+fractions per part (seeded by the part): for objects made of many pieces, such as a field of
+colonies (each colony one species, one colour), the fractions then hold over the pieces by count.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ MODES = 48
 FRACTION_TOLERANCE = 0.01
 _ITERATIONS = 200
 #: Choices of ``mix_pattern``.
-PATTERNS = ("noise", "dead-leaves")
+PATTERNS = ("noise", "dead-leaves", "whole")
 #: Dead leaves: leaves drawn uniformly over the surface, in expected coverings of it, before the
 #: faces still bare get a leaf centred on them (exp(-COVERINGS) of the area is left to those).
 COVERINGS = 6.0
@@ -54,7 +58,7 @@ class Mix:
     fractions: tuple[float, ...]
     patch_m: float
     seed: int
-    pattern: str = "noise"          # "noise" or "dead-leaves" (module docstring)
+    pattern: str = "noise"          # "noise", "dead-leaves" or "whole" (module docstring)
     patch_min_m: float = 0.01       # dead leaves: the smallest leaf radius, m
 
     def __str__(self) -> str:
@@ -161,6 +165,9 @@ def assign(centroids: np.ndarray, areas: np.ndarray, m: Mix) -> np.ndarray:
     k = len(m.materials)
     if k == 1:
         return np.zeros(len(centroids), dtype=int)
+    if m.pattern == "whole":
+        pick = seeds.rng(m.seed, "material_mix", "whole").choice(k, p=np.asarray(m.fractions))
+        return np.full(len(centroids), pick, dtype=int)
     if m.pattern == "dead-leaves":
         return assign_dead_leaves(np.asarray(centroids, dtype=np.float64), np.asarray(areas, dtype=np.float64), m)
     fields = np.stack([_field(centroids, seeds.rng(m.seed, "material_mix", i), m.patch_m) for i in range(k)], 1)

@@ -10,6 +10,7 @@ import trimesh
 from colorshift.errors import InputError
 from colorshift.sim.scene import geometry
 from colorshift.sim.scene.shapes import SCHEMAS
+from colorshift.sim.scene.shapes.base import merge
 from colorshift.sim.scene.spec import check_scene_dict, load_scene
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -23,6 +24,7 @@ EXAMPLES = {
     "fractal-rock": {"base_m": [0.0, 2.0, 5.0], "max_faces": 5120},
     "rubble": {"center_m": [0.0, 2.0], "depth_m": 5.0, "count": 12, "max_faces": 4000},
     "ripples": {"depth_m": 5.5, "size_m": [2.0, 2.0], "center_m": [0.0, 1.5], "max_faces": 20000},
+    "colonies": {"base_m": [0.0, 2.0, 5.3], "area_m": [0.6, 0.6], "count": 4, "max_faces": 6000},
 }
 SOLIDS = [k for k in SCHEMAS if k != "ripples"]
 
@@ -33,8 +35,9 @@ def _obj(kind, **extra):
 
 
 def _mesh(kind, **extra):
-    (part,) = geometry.build(_obj(kind, **extra), CAMERA)
-    return part.mesh
+    parts = geometry.build(_obj(kind, **extra), CAMERA)
+    assert len(parts) == 1 or kind == "colonies"             # a colony field is a part per colony
+    return merge([p.mesh for p in parts])
 
 
 def test_every_kind_has_an_example():
@@ -79,7 +82,8 @@ def test_face_count_is_bounded_by_max_faces(kind):
 
 
 @pytest.mark.parametrize("kind, match", [("plate-coral", "too small"), ("branching-coral", "too small"),
-                                         ("rubble", "too small"), ("ripples", "quarter wavelength")])
+                                         ("rubble", "too small"), ("ripples", "quarter wavelength"),
+                                         ("colonies", "too small for count")])
 def test_a_budget_too_small_is_refused_in_one_line(kind, match):
     with pytest.raises(InputError, match=match):
         _mesh(kind, max_faces=20)
@@ -180,3 +184,91 @@ def test_family_scenes_are_reef_geometry_that_follows_the_camera(path):
     za = min(float(sm.part.mesh.vertices[:, 2].min()) for sm in a.meshes)
     zb = min(float(sm.part.mesh.vertices[:, 2].min()) for sm in b.meshes)
     assert zb == pytest.approx(za - 2.0)
+
+
+# ---- colony fields (kind = "colonies") ----------------------------------------------------------
+
+def _wall_with_colonies(*, on="face", base_y=1.98, area=(0.8, 0.6), count=30, seed=5, relief=0.03):
+    """A wall 2 m away (the surface named "face"; rough unless relief = 0) and a colony field
+    growing out of it towards the camera."""
+    raw = {"camera": CAMERA, "objects": [
+        {"kind": "wall", "name": "face", "width_m": 1.2, "top_depth_m": 4.5, "bottom_depth_m": 5.5,
+         "cell_m": 0.02, "relief_m": relief, "fine_relief_m": 2 * relief / 3, "ridges": 0, "seed": 2},
+        {"kind": "colonies", "name": "field", "on": on, "base_m": [0.0, base_y, 5.0], "tilt_deg": 90.0,
+         "area_m": list(area), "count": count, "median_diameter_m": 0.06, "max_faces": 400 * count, "seed": seed}]}
+    spec = check_scene_dict(raw)
+    wall = geometry.build(spec["objects"][0], CAMERA)
+    surfaces = {"face": np.concatenate([p.mesh.vertices for p in wall])}
+    return wall[0].mesh, [p.mesh for p in geometry.build(spec["objects"][1], CAMERA, surfaces=surfaces)]
+
+
+def test_colonies_are_set_down_on_a_flat_face_from_a_plane_behind_it():
+    _, colonies = _wall_with_colonies(base_y=2.2, relief=0.0)     # field plane 20 cm behind the face at y = 2
+    assert len(colonies) >= 20
+    for c in colonies:
+        y = np.asarray(c.vertices)[:, 1]
+        # The foot on the face: its squeezed layer, or a plate's stalk rooted 1 cm x scale into it.
+        assert 2.0 - 1e-3 <= y.max() <= 2.0 + 5e-3
+        assert y.min() < 2.0 - 1e-4                               # the colony in front of it
+    # Negative control: without "on" the field stays on its plane, buried behind the face.
+    _, buried = _wall_with_colonies(on="", base_y=2.2, relief=0.0)
+    assert all(np.asarray(c.vertices)[:, 1].max() > 2.19 for c in buried)
+
+
+def test_colonies_on_a_rough_face_reach_its_relief_and_stand_out_of_it():
+    wall, colonies = _wall_with_colonies()
+    w = np.asarray(wall.vertices)
+    assert len(colonies) >= 20
+    for c in colonies:
+        v = np.asarray(c.vertices)
+        x, z = v[:, 0].mean(), v[:, 2].mean()
+        r = 0.5 * max(np.ptp(v[:, 0]), np.ptp(v[:, 2]))
+        under = w[np.hypot(w[:, 0] - x, w[:, 2] - z) <= r, 1]     # the relief behind the colony
+        assert v[:, 1].max() >= under.min() - 1e-3                # no gap: its foot reaches the relief
+        assert v[:, 1].min() < np.median(under)                  # not sunk into it
+
+
+def test_colonies_with_no_surface_under_them_are_left_out():
+    wall, colonies = _wall_with_colonies(area=(3.0, 0.6), count=60)      # twice as wide as the wall
+    xs = [float(np.asarray(c.vertices)[:, 0].mean()) for c in colonies]
+    assert max(np.abs(xs)) < 0.6 + 0.05 and 10 < len(colonies) < 60
+
+
+def test_colonies_on_no_earlier_object_is_refused_in_one_line():
+    wall = {"kind": "wall", "name": "face", "width_m": 1.0, "cell_m": 0.1}
+    field = {"kind": "colonies", "on": "face", "base_m": [0.0, 2.0, 5.0]}
+    check_scene_dict({"camera": CAMERA, "objects": [wall, field]})            # named before it: accepted
+    for objects in ([field], [field, wall], [{**wall, "name": "wall"}, field]):
+        with pytest.raises(InputError, match=r"objects\.\d\.on = 'face' names no earlier object") as e:
+            check_scene_dict({"camera": CAMERA, "objects": objects})
+        assert "\n" not in str(e.value)
+    # The geometry refuses it too (a spec built in code, not loaded from a file).
+    obj = check_scene_dict({"camera": CAMERA, "objects": [{**field, "on": ""}]})["objects"][0]
+    with pytest.raises(InputError, match="names no earlier object"):
+        geometry.build({**obj, "on": "face"}, CAMERA, surfaces={"rock": np.zeros((3, 3))})
+
+
+def test_colony_diameters_are_log_normal_with_the_stated_median_and_spread():
+    from colorshift.sim.scene.shapes.colonies import _diameters
+
+    n = 4000
+    obj = {"count": n, "median_diameter_m": 0.12, "diameter_sigma": 0.5, "diameter_range_m": [1e-4, 100.0]}
+    ln = np.log(_diameters(np.random.default_rng(3), obj))
+    assert abs(np.median(ln) - np.log(0.12)) < 4 * 1.25 * 0.5 / np.sqrt(n)     # median's SE: 1.25 sigma / sqrt(n)
+    assert abs(np.std(ln) - 0.5) < 4 * 0.5 / np.sqrt(2 * n)
+    clipped = _diameters(np.random.default_rng(3), {**obj, "count": 500, "diameter_range_m": [0.1, 0.2]})
+    assert clipped.min() >= 0.1 and clipped.max() <= 0.2
+
+
+def test_mix_pattern_whole_gives_each_part_one_material_drawn_with_the_fractions():
+    from colorshift.sim.scene import texture
+
+    centroids, areas = np.random.default_rng(0).normal(size=(50, 3)), np.ones(50)
+    picks = []
+    for seed in range(400):
+        m = texture.Mix(("a", "b"), (0.25, 0.75), 0.3, seed, pattern="whole")
+        idx = texture.assign(centroids, areas, m)
+        assert np.all(idx == idx[0])
+        picks.append(idx[0])
+    share = np.mean(np.asarray(picks) == 0)
+    assert abs(share - 0.25) < 4 * np.sqrt(0.25 * 0.75 / 400)

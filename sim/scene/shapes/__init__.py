@@ -10,6 +10,8 @@ encrusting-coral    thin lumpy crust on a flat host (:mod:`.coral`)
 fractal-rock        rock with multi-octave relief, partly buried (:mod:`.terrain`)
 rubble              many small fractal rocks scattered without overlap (:mod:`.terrain`)
 ripples             sand ripples on fractal relief, a height field (:mod:`.terrain`)
+colonies            a field of small massive, encrusting and plate colonies, log-normal sizes,
+                    optionally set down on an earlier object's surface (:mod:`.colonies`)
 =================== ==========================================================================
 
 Every kind is deterministic by ``seed`` (the same seed gives the same vertices, bit for bit), its
@@ -23,8 +25,8 @@ from __future__ import annotations
 
 from colorshift.limits import POINT_DEPTH_M
 from colorshift.sim.scene.keys import REQUIRED, Key
-from colorshift.sim.scene.shapes import coral, terrain
-from colorshift.sim.scene.shapes.base import place
+from colorshift.sim.scene.shapes import colonies, coral, terrain
+from colorshift.sim.scene.shapes.base import merge, place
 
 MAX_FACES = 4_000_000
 
@@ -112,6 +114,22 @@ SCHEMAS: dict[str, dict[str, Key]] = {
         "slope_deg": Key("float", 0.0, "Slope of the bed, degrees (positive: deeper further away).", -60.0, 60.0),
         "max_faces": _faces(250000),
     },
+    "colonies": {
+        **_PLACED,
+        "area_m": Key("vec2", [2.0, 2.0], "Extent of the field in its plane ([x, y] before tilt and yaw; on a "
+                      "wall, tilt_deg = 90: [width, height]), m."),
+        "count": Key("int", 40, "Number of colonies (fewer where they do not fit without overlapping).", 1, 5000),
+        "median_diameter_m": Key("float", 0.15, "Median colony diameter (log-normal sizes), m.", 0.002, 20.0),
+        "diameter_sigma": Key("float", 0.6, "Standard deviation of ln(diameter).", 0.0, 3.0),
+        "diameter_range_m": Key("vec2", [0.03, 0.8], "Smallest and largest diameter, m (sizes outside are "
+                                "redrawn)."),
+        "kinds": Key("list", list(colonies.KINDS), "Growth forms to draw from (uniformly): "
+                     + ", ".join(colonies.KINDS) + "."),
+        "on": Key("str", "", "Name of an earlier object whose surface the colonies sit on (each moved along its "
+                  "growth direction onto it; those with no surface under them are left out). Empty: on the "
+                  "plane of base_m."),
+        "max_faces": _faces(100000),
+    },
 }
 
 _GENERATORS = {"massive-coral": coral.massive, "branching-coral": coral.branching, "plate-coral": coral.plate,
@@ -119,11 +137,31 @@ _GENERATORS = {"massive-coral": coral.massive, "branching-coral": coral.branchin
                "ripples": terrain.ripples}
 
 
-def build_mesh(obj: dict, rng):
-    """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS`."""
+def build_local(kind: str, obj: dict, rng):
+    """The mesh of a solid kind in its local frame (growing along +z from the origin)."""
+    return _GENERATORS[kind](obj, rng)
+
+
+def build_pieces(obj: dict, rng, *, surface=None) -> list:
+    """The world-frame meshes of one checked object of a kind in :data:`SCHEMAS`: one per colony
+    for ``colonies`` (``surface``: with ``on``, the vertices of the object it names), else one."""
+    if obj["kind"] != "colonies":
+        return [build_mesh(obj, rng)]
+    pieces = colonies.colonies(obj, rng, surface=surface)
+    faces = sum(len(p.faces) for p in pieces)
+    if faces > obj["max_faces"]:   # a generator bug, not bad input
+        raise AssertionError(f"colonies: {faces} faces exceed max_faces = {obj['max_faces']}")
+    return pieces
+
+
+def build_mesh(obj: dict, rng, *, surface=None):
+    """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS` (a colony field:
+    its colonies merged, :func:`build_pieces`)."""
     from colorshift.errors import InputError
 
     kind = obj["kind"]
+    if kind == "colonies":
+        return merge(build_pieces(obj, rng, surface=surface))
     mesh = _GENERATORS[kind](obj, rng)
     if kind == "rubble":
         x, y = obj["center_m"]

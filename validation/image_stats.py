@@ -17,7 +17,8 @@ pixel filter and Monte-Carlo noise shape the spectrum). alpha is minus that line
 Monte-Carlo noise is white and lowers alpha (a reef render: 1.07 at 16 spp, 1.74 at 128 spp):
 :func:`noise_corrected_slope` takes two renders with different seeds and subtracts the power
 of their half difference, which is what the gallery and the benchmark report.
-``python -m colorshift.validation.image_stats IMAGE_OR_RENDER_DIR ...`` prints alpha per image.
+``python -m colorshift.validation.image_stats IMAGE_OR_RENDER_DIR ...`` prints alpha per image;
+``--pair A B`` the noise-corrected alpha of two renders that differ only in their seed.
 """
 
 from __future__ import annotations
@@ -163,14 +164,33 @@ def read_linear(path: str | Path) -> np.ndarray:
 
 def main(argv=None) -> int:
     import argparse
+    import sys
 
-    ap = argparse.ArgumentParser(prog="python -m colorshift.validation.image_stats",
-                                 description="Print the power-spectrum slope alpha of images or render folders.")
-    ap.add_argument("paths", nargs="+")
+    ap = argparse.ArgumentParser(
+        prog="python -m colorshift.validation.image_stats",
+        description="Print the power-spectrum slope alpha of images or render folders (raw: Monte-Carlo "
+                    "noise included), or with --pair the noise-corrected alpha of two renders of one scene "
+                    "that differ only in render.seed (what colorshift gallery reports).")
+    ap.add_argument("paths", nargs="*", help="images (EXR linear, PNG sRGB) or render folders (their unfiltered.exr)")
+    ap.add_argument("--pair", nargs=2, action="append", default=[], metavar=("A", "B"),
+                    help="two renders with different seeds: alpha of their mean with the power of their half "
+                         "difference subtracted, and the frequency the fit reached. Repeatable.")
     args = ap.parse_args(argv)
-    print(f"{'alpha':>6}  image (fit {LOW_CYCLES:g} cycles/image to {HIGH_CPP:g} cycles/pixel)")
-    for p in args.paths:
-        print(f"{spectral_slope(read_linear(p)):6.2f}  {p}")
+    if not args.paths and not args.pair:
+        ap.error("give images or render folders, or --pair A B")
+    try:
+        print(f"{'alpha':>6}  image (fit {LOW_CYCLES:g} cycles/image to {HIGH_CPP:g} cycles/pixel)")
+        for p in args.paths:
+            print(f"{spectral_slope(read_linear(p)):6.2f}  {p}")
+        for a_path, b_path in args.pair:
+            a, b = read_linear(a_path), read_linear(b_path)
+            if a.shape != b.shape:
+                raise InputError(f"--pair {a_path} {b_path}: the two images differ in size ({a.shape} and {b.shape})")
+            spec = power_spectrum(0.5 * (a + b), noise=0.5 * (a - b))
+            print(f"{spec.alpha:6.2f}  {a_path} + {b_path} (noise-corrected, fitted to {spec.f_hi_cpp:.3f} cycles/pixel)")
+    except InputError as exc:
+        print(f"image_stats: error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -60,3 +60,25 @@ def test_noise_correction_recovers_the_scene_slope_under_white_noise():
     assert abs(corrected - S.spectral_slope(scene)) < 0.15     # the noise-free image's own estimate
     with pytest.raises(InputError, match="shape"):
         S.power_spectrum(a, noise=b[:100])
+
+
+def test_the_command_prints_raw_and_noise_corrected_alpha(tmp_path, capsys):
+    """--pair on two EXR 'renders' (scene 1/f^2.5 + independent white noise): the corrected
+    figure is the scene's, the raw one of either image is not; bad input is one line, exit 2."""
+    from colorshift.imageio import write_exr
+
+    rng = np.random.default_rng(11)
+    scene = S.power_law_noise(alpha=2.5, shape=(128, 192), seed=4)
+    scene = 2.0 + scene / scene.std()
+    paths = []
+    for k in range(2):
+        img = scene + rng.normal(size=scene.shape)
+        paths.append(write_exr(tmp_path / f"r{k}.exr", {"R": img, "G": img, "B": img}))
+    assert S.main([str(paths[0]), "--pair", str(paths[0]), str(paths[1])]) == 0
+    raw_line, pair_line = capsys.readouterr().out.splitlines()[1:]
+    assert abs(float(pair_line.split()[0]) - 2.5) < TOLERANCE
+    assert abs(float(raw_line.split()[0]) - 2.5) > TOLERANCE
+    small = write_exr(tmp_path / "small.exr", {"R": scene[:64], "G": scene[:64], "B": scene[:64]})
+    assert S.main(["--pair", str(paths[0]), str(small)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("image_stats: error:") and "differ in size" in err and err.count("\n") == 1

@@ -82,7 +82,7 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
         atomic_write_bytes(out / f"{name}-{kind}.png", (rdir / f"{kind}.png").read_bytes())
     a, b = result.linear["none"], other.linear["none"]
     alpha_raw = image_stats.spectral_slope(a)
-    corrected = image_stats.power_spectrum(0.5 * (a + b), noise=0.5 * (a - b))
+    corrected = image_stats.noise_corrected_spectrum(a, b)
     # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
     # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
     direct = run(resolved, integrator="analytic", progress=False)

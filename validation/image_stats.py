@@ -113,11 +113,18 @@ def power_spectrum(image, *, low_cycles: float = LOW_CYCLES, high_cpp: float = H
     return Spectrum(centres, power, float(-slope), f_lo, float(centres.max()) if q is not None else f_hi)
 
 
-def noise_corrected_slope(render_a, render_b, **kw) -> float:
-    """alpha of the mean of two renders that differ only in their seed, with their noise
-    ((a - b) / 2, the noise of the mean) subtracted: :func:`power_spectrum`'s ``noise``."""
+def noise_corrected_spectrum(render_a, render_b, **kw) -> Spectrum:
+    """:func:`power_spectrum` of the mean of two renders that differ only in their seed, with
+    their noise ((a - b) / 2, the noise of the mean) subtracted."""
     a, b = np.asarray(render_a, dtype=np.float64), np.asarray(render_b, dtype=np.float64)
-    return power_spectrum(0.5 * (a + b), noise=0.5 * (a - b), **kw).alpha
+    if a.shape != b.shape:
+        raise InputError(f"the two renders differ in size ({a.shape} and {b.shape})")
+    return power_spectrum(0.5 * (a + b), noise=0.5 * (a - b), **kw)
+
+
+def noise_corrected_slope(render_a, render_b, **kw) -> float:
+    """alpha of :func:`noise_corrected_spectrum`."""
+    return noise_corrected_spectrum(render_a, render_b, **kw).alpha
 
 
 def spectral_slope(image, **kw) -> float:
@@ -183,10 +190,10 @@ def main(argv=None) -> int:
         for p in args.paths:
             print(f"{spectral_slope(read_linear(p)):6.2f}  {p}")
         for a_path, b_path in args.pair:
-            a, b = read_linear(a_path), read_linear(b_path)
-            if a.shape != b.shape:
-                raise InputError(f"--pair {a_path} {b_path}: the two images differ in size ({a.shape} and {b.shape})")
-            spec = power_spectrum(0.5 * (a + b), noise=0.5 * (a - b))
+            try:
+                spec = noise_corrected_spectrum(read_linear(a_path), read_linear(b_path))
+            except InputError as exc:
+                raise InputError(f"--pair {a_path} {b_path}: {exc}") from None
             print(f"{spec.alpha:6.2f}  {a_path} + {b_path} (noise-corrected, fitted to {spec.f_hi_cpp:.3f} cycles/pixel)")
     except InputError as exc:
         print(f"image_stats: error: {exc}", file=sys.stderr)

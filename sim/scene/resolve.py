@@ -144,11 +144,13 @@ def resolve(spec: dict) -> ResolvedScene:
     names: list[str] = []
     spectra: list[np.ndarray] = []
     meshes: list[SceneMesh] = []
-    surfaces: dict[str, np.ndarray] = {}     # named objects' vertices, for a later object's "on"
+    # The vertices of the objects a later object's "on" names (only those: a wall is a million).
+    wanted = {obj["on"] for obj in spec["objects"] if obj.get("on")}
+    surfaces: dict[str, np.ndarray] = {}
     for i, obj in enumerate(spec["objects"]):
         built = geometry.build({**obj, "material": _relative_to(base_dir, obj["material"])}, cam,
                                base_dir=base_dir or ".", surfaces=surfaces)
-        if obj["name"] and obj["name"] not in surfaces:
+        if obj["name"] in wanted and obj["name"] not in surfaces:
             surfaces[obj["name"]] = np.concatenate([np.asarray(p.mesh.vertices) for p in built])
         for part in _textured(built, obj, base_dir, where=f"objects.{i}"):
             key = str(part.material)

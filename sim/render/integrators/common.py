@@ -211,17 +211,14 @@ def segment_end(scene, ray, active, consts: SceneConstants, far: float):
 #: Default share of the directions leaving an object (both integrators) or a scattering event
 #: (full-transport) that are drawn around the refracted sun from the phase function
 #: (``render.sun_lobe``; see :func:`sample_object_direction`).
-#: The largest float32 below 1. Mitsuba's multijitter sampler can return exactly 1.0 (float32
-#: rounding of its stratum offsets; seen in a 480 x 270, 128 spp render), where -log(1 - u) is
-#: infinite: distance sampling clamps u to this.
-ONE_MINUS_EPSILON = 0.99999994
-
-
 def sample_distance(rate: float, t_end, u):
     """A distance s in [0, t_end) with density rate e^(-rate s) / (1 - e^(-rate t_end)) from a
-    uniform u; returns (s, 1 / pdf(s)). Finite for every u in [0, 1] (u = 1 included)."""
+    uniform u; returns (s, 1 / pdf(s)). Finite for every u in [0, 1] (u = 1 included): Mitsuba's
+    multijitter sampler can return exactly 1.0 (float32 rounding of its stratum offsets; seen in a
+    480 x 270, 128 spp render), where -log(1 - u) is infinite, so u is clamped to the largest
+    float32 below 1."""
     norm = 1.0 - dr.exp(-rate * t_end)
-    s = -dr.log(1.0 - dr.minimum(u, ONE_MINUS_EPSILON) * norm) / rate
+    s = -dr.log(1.0 - dr.minimum(u, dr.one_minus_epsilon(mi.Float)) * norm) / rate
     return s, norm / (rate * dr.exp(-rate * s))
 
 

@@ -149,12 +149,18 @@ def merge(meshes) -> trimesh.Trimesh:
     return trimesh.Trimesh(np.concatenate(vs), np.concatenate(fs), process=False)
 
 
+def placement_rotation(tilt_deg: float = 0.0, yaw_deg: float = 0.0) -> np.ndarray:
+    """The 3 x 3 rotation of :func:`place`: its columns are the local x, y and growth (+z) axes in
+    the world."""
+    tilt = trimesh.transformations.rotation_matrix(np.radians(tilt_deg), [1, 0, 0])[:3, :3]
+    yaw = trimesh.transformations.rotation_matrix(-np.radians(yaw_deg), [0, 0, 1])[:3, :3]
+    return yaw @ tilt
+
+
 def place(mesh: trimesh.Trimesh, *, base_m, tilt_deg: float = 0.0, yaw_deg: float = 0.0) -> trimesh.Trimesh:
     """A solid built growing along +z from the origin, tilted by ``tilt_deg`` towards the camera
     (about x: 90 grows along -y, out of a wall that faces the camera), turned by ``yaw_deg`` about
     the vertical, and moved to ``base_m`` = [x, y, depth] (world z = -depth)."""
-    tilt = trimesh.transformations.rotation_matrix(np.radians(tilt_deg), [1, 0, 0])[:3, :3]
-    yaw = trimesh.transformations.rotation_matrix(-np.radians(yaw_deg), [0, 0, 1])[:3, :3]
     x, y, d = base_m
-    v = np.asarray(mesh.vertices) @ (yaw @ tilt).T + np.array([x, y, -d], dtype=float)
+    v = np.asarray(mesh.vertices) @ placement_rotation(tilt_deg, yaw_deg).T + np.array([x, y, -d], dtype=float)
     return trimesh.Trimesh(v, np.array(mesh.faces), process=False)

@@ -34,7 +34,7 @@ import numpy as np
 import trimesh
 
 from colorshift.errors import InputError
-from colorshift.sim.scene.shapes.base import place
+from colorshift.sim.scene.shapes.base import place, placement_rotation
 
 #: The growth forms a field may hold (their generators take a radius and nothing else required).
 KINDS = ("massive-coral", "encrusting-coral", "plate-coral")
@@ -75,12 +75,6 @@ def _colony(kind: str, diameter_m: float, max_faces: int, rng) -> trimesh.Trimes
     return trimesh.Trimesh(scale * np.asarray(mesh.vertices) @ yaw.T, np.asarray(mesh.faces), process=False)
 
 
-def _rotation(obj: dict) -> np.ndarray:
-    tilt = trimesh.transformations.rotation_matrix(np.radians(obj["tilt_deg"]), [1, 0, 0])[:3, :3]
-    yaw = trimesh.transformations.rotation_matrix(-np.radians(obj["yaw_deg"]), [0, 0, 1])[:3, :3]
-    return yaw @ tilt
-
-
 def colonies(obj: dict, rng, *, surface: np.ndarray | None = None) -> list[trimesh.Trimesh]:
     """The colonies of ``obj`` (keys in :data:`colorshift.sim.scene.shapes.SCHEMAS`), one closed
     mesh each, in world coordinates; ``surface``: the (n, 3) vertices of the object named by
@@ -96,26 +90,24 @@ def colonies(obj: dict, rng, *, surface: np.ndarray | None = None) -> list[trime
     sx, sy = obj["area_m"]
     if not (sx > 0 and sy > 0):
         raise InputError(f"colonies: area_m = {[sx, sy]!r} must be two positive extents, m")
-    placed: list[tuple[float, float, float]] = []
-    centres, radii = np.empty((n, 2)), np.empty(n)       # of the colonies placed so far (first len(placed))
+    centres, radii = np.empty((n, 2)), np.empty(n)       # of the colonies placed so far (the first len(local))
     local = []
     diameters = _diameters(rng, obj)
     budgets = MIN_COLONY_FACES + ((obj["max_faces"] - n * MIN_COLONY_FACES) * diameters**2
                                   / np.sum(diameters**2)).astype(int)
     for d, budget in zip(diameters, budgets):
         r = 0.5 * d
-        k = len(placed)
+        k = len(local)
         for _ in range(_TRIES):
             x, y = rng.uniform(-sx / 2, sx / 2), rng.uniform(-sy / 2, sy / 2)
             if np.all(np.hypot(centres[:k, 0] - x, centres[:k, 1] - y) > radii[:k] + r):
                 break
         else:
             continue
-        placed.append((x, y, r))
         centres[k], radii[k] = (x, y), r
         kind = kinds[int(rng.integers(len(kinds)))]
         local.append(_colony(kind, d, int(budget), rng))
-    rot = _rotation(obj)
+    rot = placement_rotation(obj["tilt_deg"], obj["yaw_deg"])
     x0, y0, depth = obj["base_m"]
     origin = np.array([x0, y0, -depth], dtype=float)
     growth = rot[:, 2]
@@ -126,7 +118,7 @@ def colonies(obj: dict, rng, *, surface: np.ndarray | None = None) -> list[trime
         rel = np.asarray(surface, dtype=float) - origin
         tree = cKDTree(np.stack([rel @ rot[:, 0], rel @ rot[:, 1]], -1))
         height = rel @ growth
-    for (x, y, r), mesh in zip(placed, local):
+    for (x, y), r, mesh in zip(centres, radii, local):
         lift = 0.0
         if surface is not None:
             # The central half of the footprint, or (on a mesh coarser than the colony) the whole.

@@ -292,3 +292,43 @@ def test_the_stratified_sampler_is_unbiased_and_less_noisy():
     dimmer = runs(f"sun.irradiance_560_w_m2_nm={0.96 * sun}")
     assert np.any(np.abs(_agree(_block_means(dimmer), _block_means(stratified))) > Z_MAX)
     assert _relative_pixel_variance(stratified) < 0.6 * _relative_pixel_variance(independent)
+
+
+@pytest.mark.parametrize("water, depth_m, start", [("pure", 8.3, 2), ("I", 8.3, 2), ("IA", 8.3, 2),
+                                                    ("IB", 1.5, 8), ("IB", 8.3, 8), ("3C", 8.3, 8)])
+def test_roulette_starts_early_only_in_water_without_particles(water, depth_m, start):
+    """Where the particles' scattering optical depth above the camera is small, Russian roulette
+    runs from the second vertex (full_transport.roulette_start); with particles (IB even at 1.5 m,
+    where early roulette measured 0.28x the efficiency) from the eighth."""
+    from colorshift.sim.render.render import Renderer
+
+    r = _thesis(water, "camera.width=8", "camera.height=6", f"camera.depth_m={depth_m}")
+    integrator = Renderer(r, integrator="full-transport").scene.integrator()
+    assert integrator.rr_start == start, (integrator.particle_tau, integrator.rr_start)
+    from colorshift.sim.render.integrators import full_transport
+
+    assert (integrator.particle_tau < full_transport.CLEAR_TAU_MAX) == (start == full_transport.RR_DEPTH_CLEAR)
+
+
+def test_early_roulette_keeps_the_mean_of_no_roulette():
+    """Pure water, a wall and bright sand (light bounces between them): roulette from the second
+    vertex (the default here) against no roulette at all (from vertex 64), block means over 6
+    seeds each, |Z| < Z_MAX. Negative control: max_depth 3, which drops every path beyond the
+    second vertex (the light roulette acts on), fails the same test."""
+    from colorshift.sim.render.render import Renderer
+
+    def runs(max_depth, first_seed, rr_start=None):
+        renderer = Renderer(_scattering_scene(CLEAR, floor=True, max_depth=max_depth), integrator="full-transport")
+        integrator = renderer.scene.integrator()
+        if rr_start is not None:
+            integrator.rr_start = rr_start
+        return integrator.rr_start, [renderer.render(spp=32, seed=first_seed + i, progress=False) for i in range(6)]
+
+    # Independent seeds for each set, so that the Z of their difference is the stated one.
+    start, early = runs(64, 400)
+    assert start == 2
+    _, never = runs(64, 500, rr_start=64)
+    _, short = runs(3, 600)
+    z = _agree(_block_means(early), _block_means(never))
+    assert np.all(np.abs(z) < Z_MAX), z
+    assert np.any(np.abs(_agree(_block_means(short), _block_means(never))) > Z_MAX)

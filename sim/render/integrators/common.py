@@ -69,6 +69,7 @@ class SceneConstants:
         # Mitsuba starts camera rays at the near clipping plane, so distances are measured from
         # the camera's centre of projection instead of from ray.o.
         self.origin = mi.Point3f(*[float(x) for x in origin])
+        self.camera_depth_m = max(-float(origin[2]), 0.0)
         self.forward = mi.Vector3f(*[float(x) for x in forward])
         self.to_sun = mi.Vector3f(*[float(x) for x in to_sun])
         self.sun_travel = mi.Vector3f(*[float(x) for x in sun_travel])

@@ -53,6 +53,20 @@ the path's spectral throughput on the fixed wavelength quadrature of
   'sloping reef', IB: 5x the noise of no roulette at all), and so did roulette from the third
   vertex (3C: twice the MSE at equal time);
   ``max_depth`` as Mitsuba counts it (2 = direct light only).
+  **Where roulette starts** (:func:`roulette_start`): from vertex ``RR_DEPTH_CLEAR`` (2) where
+  the particles' scattering optical depth above the camera, tau_p = b_p(l*) depth sec(theta_sun)
+  at the band's least attenuated node l*, is below ``CLEAR_TAU_MAX`` (0.05), else from vertex
+  ``RR_DEPTH`` (8); the plugin property ``rr_depth`` overrides it. In water with almost no
+  particles the light beyond the second bounce is small (thesis scene, Jerlov I, 960 x 540:
+  0.12 % of the frame mean beyond max_depth 4), while the paths that carry it were most of the
+  vertex kernels' lanes: 1 036 800 lanes at the first vertex, 797 742 at the second, 495 047 at
+  the third, then 310 k, 209 k, 152 k, 118 k, 98 k. Measured (2026-12-24, thesis scene 160 x 90,
+  16 spp, relative MSE against a 1024 spp reference, render time, both medians of 5):
+  roulette from vertex 2 against 8 gave 1/(MSE t) 1.20x in Jerlov I (tau_p 0.003), 1.09x in
+  pure water (0), 1.22x in IA at 1.5 m, and 0.28x in IB at 1.5 m (tau_p 0.10), 0.13x in IB at
+  8.3 m (0.54), 0.14x in III, 0.53x in 3C: with particles, the survivors' weights 1 / q meet the
+  forward peak of their phase function towards the sun as fireflies. The threshold lies between
+  the measured 0.023 (IA at 8.3 m, rule: vertex 2) and 0.10; it is not resolved more finely.
 
 Each vertex's radiance per source and node is folded into the sensor channels at once,
 value_k += sum_s sum_i Q_ski L_si (the quadrature's weights, the source spectrum inside them; the
@@ -86,6 +100,11 @@ from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANN
 from colorshift.sim.render.water_phase import DrJitPhase
 
 RR_DEPTH = 8
+#: Where the particles' scattering optical depth above the camera (along the refracted sun, at
+#: the band's least attenuated node) is below CLEAR_TAU_MAX, roulette starts at vertex
+#: RR_DEPTH_CLEAR instead (module docstring: a measured choice, not a derived one).
+RR_DEPTH_CLEAR = 2
+CLEAR_TAU_MAX = 0.05
 RR_MAX_SURVIVAL = 0.95
 
 
@@ -159,12 +178,19 @@ class _Lanes:
         return keep
 
 
+def roulette_start(particle_tau: float) -> int:
+    """The vertex from which Russian roulette runs (module docstring): RR_DEPTH_CLEAR where the
+    particles' scattering optical depth above the camera is below CLEAR_TAU_MAX, else RR_DEPTH."""
+    return RR_DEPTH_CLEAR if particle_tau < CLEAR_TAU_MAX else RR_DEPTH
+
+
 class FullTransportIntegrator(mi.SamplingIntegrator):
     def __init__(self, props):
         super().__init__(props)
         self.channel_count = props.get("channel_count", 3)
         self.max_depth = int(props.get("max_depth", 64))
-        self.rr_depth = int(props.get("rr_depth", RR_DEPTH))
+        # None: chosen from the water in configure() (roulette_start).
+        self.rr_depth = int(props["rr_depth"]) if "rr_depth" in props else None
         # Share of continuations drawn around the sun from the phase function (common.SUN_LOBE).
         self.sun_lobe = float(props.get("sun_lobe", SUN_LOBE))
         self.ready = False
@@ -203,6 +229,12 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         # Russian roulette's gain per metre climbed (module docstring): direct sunlight at the
         # band's lowest attenuation; the sky's window is near the zenith, sec ~ 1.
         self.rr_gain_per_m = self.rate * (consts.sun_sec if self.use_sun else 1.0)
+        # Particle scattering optical depth above the camera along the refracted sun, at the
+        # band's least attenuated node: where it is small, roulette can start early.
+        i_min = int(np.argmin(self.c))
+        b_particles = self.b[i_min] * (self.particle_fraction[i_min] if self.particle_fraction else 0.0)
+        self.particle_tau = b_particles * consts.camera_depth_m * (consts.sun_sec if self.use_sun else 1.0)
+        self.rr_start = self.rr_depth if self.rr_depth is not None else roulette_start(self.particle_tau)
         self.ready = True
 
     def aov_names(self):
@@ -259,7 +291,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 dims += [1, 1]
         if not last:
             dims += [2, 1, 1]
-            if depth + 1 >= self.rr_depth:
+            if depth + 1 >= self.rr_start:
                 dims.append(1)
         return dims
 
@@ -430,7 +462,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             for i in range(self.n):
                 water_weight = ph[i] * inv_pdf if self.scatters else 1.0
                 amp[i] = dr.select(on_object, amp[i] * (rho[i] * obj_factor), amp[i] * water_weight)
-            if depth + 1 >= self.rr_depth:
+            if depth + 1 >= self.rr_start:
                 # Survival from the throughput that reached this vertex (m, before the new
                 # direction's weight) relative to the first vertex's, times the gain in direct
                 # sunlight since the first vertex (the exponent clipped: q is capped anyway);
@@ -464,4 +496,4 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
 
     def to_string(self):
         return (f"FullTransportIntegrator[channels={self.channel_count}, nodes={getattr(self, 'n', '?')}, "
-                f"max_depth={self.max_depth}, rr_depth={self.rr_depth}]")
+                f"max_depth={self.max_depth}, rr_depth={getattr(self, 'rr_start', self.rr_depth)}]")

@@ -298,16 +298,18 @@ def test_the_stratified_sampler_is_unbiased_and_less_noisy():
                                                     ("IB", 1.5, 8), ("IB", 8.3, 8), ("3C", 8.3, 8)])
 def test_roulette_starts_early_only_in_water_without_particles(water, depth_m, start):
     """Where the particles' scattering optical depth above the camera is small, Russian roulette
-    runs from the second vertex (full_transport.roulette_start); with particles (IB even at 1.5 m,
+    runs from the second vertex with a survival cap of 0.25 (full_transport.roulette); with particles (IB even at 1.5 m,
     where early roulette measured 0.28x the efficiency) from the eighth."""
     from colorshift.sim.render.render import Renderer
 
     r = _thesis(water, "camera.width=8", "camera.height=6", f"camera.depth_m={depth_m}")
     integrator = Renderer(r, integrator="full-transport").scene.integrator()
     assert integrator.rr_start == start, (integrator.particle_tau, integrator.rr_start)
-    from colorshift.sim.render.integrators import full_transport
+    from colorshift.sim.render.integrators import full_transport as ft
 
-    assert (integrator.particle_tau < full_transport.CLEAR_TAU_MAX) == (start == full_transport.RR_DEPTH_CLEAR)
+    clear = integrator.particle_tau < ft.CLEAR_TAU_MAX
+    assert clear == (start == ft.RR_DEPTH_CLEAR)
+    assert integrator.rr_cap == (ft.RR_MAX_SURVIVAL_CLEAR if clear else ft.RR_MAX_SURVIVAL)
 
 
 def test_early_roulette_keeps_the_mean_of_no_roulette():

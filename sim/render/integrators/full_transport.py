@@ -53,10 +53,11 @@ the path's spectral throughput on the fixed wavelength quadrature of
   'sloping reef', IB: 5x the noise of no roulette at all), and so did roulette from the third
   vertex (3C: twice the MSE at equal time);
   ``max_depth`` as Mitsuba counts it (2 = direct light only).
-  **Where roulette starts** (:func:`roulette_start`): from vertex ``RR_DEPTH_CLEAR`` (2) where
-  the particles' scattering optical depth above the camera, tau_p = b_p(l*) depth sec(theta_sun)
-  at the band's least attenuated node l*, is below ``CLEAR_TAU_MAX`` (0.05), else from vertex
-  ``RR_DEPTH`` (8); the plugin property ``rr_depth`` overrides it. In water with almost no
+  **Where roulette starts** (:func:`roulette`): from vertex ``RR_DEPTH_CLEAR`` (2), with the
+  survival capped at ``RR_MAX_SURVIVAL_CLEAR`` (0.25), where the particles' scattering optical
+  depth above the camera, tau_p = b_p(l*) depth sec(theta_sun) at the band's least attenuated
+  node l*, is below ``CLEAR_TAU_MAX`` (0.05); else from vertex ``RR_DEPTH`` (8) with the cap
+  0.95. The plugin property ``rr_depth`` overrides the start. In water with almost no
   particles the light beyond the second bounce is small (thesis scene, Jerlov I, 960 x 540:
   0.12 % of the frame mean beyond max_depth 4), while the paths that carry it were most of the
   vertex kernels' lanes: 1 036 800 lanes at the first vertex, 797 742 at the second, 495 047 at
@@ -67,6 +68,10 @@ the path's spectral throughput on the fixed wavelength quadrature of
   8.3 m (0.54), 0.14x in III, 0.53x in 3C: with particles, the survivors' weights 1 / q meet the
   forward peak of their phase function towards the sun as fireflies. The threshold lies between
   the measured 0.023 (IA at 8.3 m, rule: vertex 2) and 0.10; it is not resolved more finely.
+  The cap: of 0.95, 0.5, 0.25 and 0.1, 0.25 had the best 1/(pixel variance x time) in the
+  thesis scene (8.3 m / 2 m and 5 m / 8.3 m) and the sandy bottom, all Jerlov I, 160 x 90, 16 spp:
+  the variance rose by 1-4 % against 0.95 (0.1: 4-20 %), and the 1920 x 1080 thesis render at
+  16 spp fell from 49.0 s to 38.0 s (0.5: 43.6 s).
 
 Each vertex's radiance per source and node is folded into the sensor channels at once,
 value_k += sum_s sum_i Q_ski L_si (the quadrature's weights, the source spectrum inside them; the
@@ -105,6 +110,8 @@ RR_DEPTH = 8
 #: RR_DEPTH_CLEAR instead (module docstring: a measured choice, not a derived one).
 RR_DEPTH_CLEAR = 2
 CLEAR_TAU_MAX = 0.05
+#: ... and the survival probability is capped at RR_MAX_SURVIVAL_CLEAR instead of RR_MAX_SURVIVAL.
+RR_MAX_SURVIVAL_CLEAR = 0.25
 RR_MAX_SURVIVAL = 0.95
 
 
@@ -178,10 +185,13 @@ class _Lanes:
         return keep
 
 
-def roulette_start(particle_tau: float) -> int:
-    """The vertex from which Russian roulette runs (module docstring): RR_DEPTH_CLEAR where the
-    particles' scattering optical depth above the camera is below CLEAR_TAU_MAX, else RR_DEPTH."""
-    return RR_DEPTH_CLEAR if particle_tau < CLEAR_TAU_MAX else RR_DEPTH
+def roulette(particle_tau: float) -> tuple[int, float]:
+    """(vertex from which Russian roulette runs, cap on its survival probability), module
+    docstring: (RR_DEPTH_CLEAR, RR_MAX_SURVIVAL_CLEAR) where the particles' scattering optical
+    depth above the camera is below CLEAR_TAU_MAX, else (RR_DEPTH, RR_MAX_SURVIVAL)."""
+    if particle_tau < CLEAR_TAU_MAX:
+        return RR_DEPTH_CLEAR, RR_MAX_SURVIVAL_CLEAR
+    return RR_DEPTH, RR_MAX_SURVIVAL
 
 
 class FullTransportIntegrator(mi.SamplingIntegrator):
@@ -189,7 +199,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         super().__init__(props)
         self.channel_count = props.get("channel_count", 3)
         self.max_depth = int(props.get("max_depth", 64))
-        # None: chosen from the water in configure() (roulette_start).
+        # None: chosen from the water in configure() (roulette).
         self.rr_depth = int(props["rr_depth"]) if "rr_depth" in props else None
         # Share of continuations drawn around the sun from the phase function (common.SUN_LOBE).
         self.sun_lobe = float(props.get("sun_lobe", SUN_LOBE))
@@ -234,7 +244,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         i_min = int(np.argmin(self.c))
         b_particles = self.b[i_min] * (self.particle_fraction[i_min] if self.particle_fraction else 0.0)
         self.particle_tau = b_particles * consts.camera_depth_m * (consts.sun_sec if self.use_sun else 1.0)
-        self.rr_start = self.rr_depth if self.rr_depth is not None else roulette_start(self.particle_tau)
+        start, self.rr_cap = roulette(self.particle_tau)
+        self.rr_start = self.rr_depth if self.rr_depth is not None else start
         self.ready = True
 
     def aov_names(self):
@@ -473,7 +484,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 # from dark objects.
                 climbed = reference_depth - dr.maximum(-x.z, 0.0)
                 gain = dr.exp(dr.minimum(self.rr_gain_per_m * climbed, 30.0))
-                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, RR_MAX_SURVIVAL)
+                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, self.rr_cap)
                 survive = (lanes.next_1d() < q) & (q > 0)
                 vertex &= survive
                 weight = dr.select(vertex, weight / q, weight)

@@ -122,7 +122,7 @@ TURBID = {"type": "3C"}
 @pytest.mark.parametrize("max_depth", [64, 4])
 def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
     """full-transport compacts its wavefront to the live paths after every vertex and gathers
-    their random numbers (integrators/full_transport.py, _Lanes): the image must be the one the
+    their random numbers (integrators/wavefront.py, Lanes): the image must be the one the
     uncompacted loop makes from the same seed, to float rounding. Turbid water with a floor, so
     that paths reach Russian roulette (vertex 8) and the wavefront shrinks many times; and
     max_depth 4, where the loop ends with paths still alive (their last vertex's light was once
@@ -135,13 +135,12 @@ def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
     resolved = _scattering_scene(TURBID, floor=True, max_depth=max_depth)
     compacted = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
     other_seed = render(resolved, integrator="full-transport", spp=4, seed=6, progress=False)
-    # Imported once a render has chosen Mitsuba's variant (the module subclasses its classes).
-    from colorshift.sim.render.integrators import full_transport
+    from colorshift.sim.render.integrators import wavefront
 
     def keep_every_lane(self, alive):
         return True if dr.any(alive) else None
 
-    monkeypatch.setattr(full_transport._Lanes, "compact", keep_every_lane)
+    monkeypatch.setattr(wavefront.Lanes, "compact", keep_every_lane)
     whole = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
     for name in compacted.linear:
         a, b, c = compacted.linear[name], whole.linear[name], other_seed.linear[name]

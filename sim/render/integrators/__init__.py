@@ -11,6 +11,9 @@
 ``colorshift_water_phase`` (a phase plugin, :mod:`colorshift.sim.render.water_phase`) is the
 water's per-wavelength phase function for volpath/volpathmis.
 
+Helpers, not plugins: :mod:`.common` (scene constants, sampling shared by the integrators) and
+:mod:`.wavefront` (full-transport's compaction of the live paths).
+
 All three integrators also write the ground-truth AOVs (:data:`common.GROUND_TRUTH`) from the same
 primary rays.
 """

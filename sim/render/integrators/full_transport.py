@@ -85,7 +85,7 @@ rays' wavelengths changes no output). The outputs are the channel AOVs and the g
 
 The loop runs in Dr.Jit's evaluated (wavefront) style, one kernel per vertex, until no lane is
 alive or ``max_depth`` is reached. After every vertex the wavefront is compacted to the live
-paths (:class:`_Lanes`): without it each vertex's kernel ran over every lane, dead or alive, and
+paths (:class:`.wavefront.Lanes`): without it each vertex's kernel ran over every lane, dead or alive, and
 in the thesis scene (Jerlov I, 240 x 135, 8 spp) the 21 vertex kernels over 259 200 lanes did
 6.9x the work of the 0.79 M live lane-vertices. The random numbers are still drawn over the whole wavefront
 (the sampler stratifies a pixel's samples) and gathered, so compaction changes no pixel
@@ -102,6 +102,7 @@ import numpy as np
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants,
                                                       ground_truth, primary_hit, sample_object_direction, segment_end,
                                                       sun_lobe_pdf)
+from colorshift.sim.render.integrators.wavefront import Lanes, gather_state
 from colorshift.sim.render.water_phase import DrJitPhase
 
 RR_DEPTH = 8
@@ -113,76 +114,6 @@ CLEAR_TAU_MAX = 0.05
 #: ... and the survival probability is capped at RR_MAX_SURVIVAL_CLEAR instead of RR_MAX_SURVIVAL.
 RR_MAX_SURVIVAL_CLEAR = 0.25
 RR_MAX_SURVIVAL = 0.95
-
-
-def _gather(state, index):
-    """Every Dr.Jit array in a (nested) tuple or list of them, gathered at ``index``."""
-    if isinstance(state, (tuple, list)):
-        return type(state)(_gather(x, index) for x in state)
-    if dr.width(state) == 1:        # a literal, the same on every lane
-        return state
-    return dr.gather(type(state), state, index)
-
-
-class _Lanes:
-    """The wavefront's lanes whose paths are still alive, and their random numbers.
-
-    A wavefront loop without compaction runs every vertex's kernel over the whole wavefront, dead
-    lanes included: in the thesis scene (Jerlov I) 8 % of the paths reach the eighth vertex and
-    fewer than 0.1 % the ninth, so most of the work was done for dead lanes (measured at 240 x 135,
-    8 spp: 21 kernels over 259 200 lanes for 0.79 M live lane-vertices). ``compact`` keeps the indices of the live
-    lanes, and the caller gathers its state at them. The sampler is still asked for every
-    dimension over the whole wavefront (its samples depend on the lane: stratification of a
-    pixel's samples) and the values are gathered at the live lanes, so a path draws the same
-    numbers as it would without compaction and the image is the same."""
-
-    def __init__(self, sampler):
-        self.sampler = sampler
-        self.index = None        # None: every lane of the wavefront, in order
-        self.queue = []
-
-    def draw(self, dims):
-        """Draw one vertex's random numbers (``dims``: 1 or 2 per call of next_1d / next_2d, in
-        the order they will be taken) in one kernel, before any of the vertex's work: a gather
-        from an unevaluated sample would evaluate the pending scatters of :meth:`add` with it and
-        split the vertex's kernel in two."""
-        u = [self.sampler.next_1d() if k == 1 else self.sampler.next_2d() for k in dims]
-        if self.index is not None:
-            dr.eval(u)
-            u = [dr.gather(type(x), x, self.index) for x in u]
-        self.queue = list(zip(dims, u))
-
-    def _take(self, dim):
-        got, u = self.queue.pop(0)
-        assert got == dim, "random numbers taken in another order than drawn"
-        return u
-
-    def next_1d(self):
-        return self._take(1)
-
-    def next_2d(self):
-        return self._take(2)
-
-    def add(self, acc, values):
-        """acc_k (whole wavefront) += values_k (live lanes)."""
-        for k, v in enumerate(values):
-            if self.index is None:
-                acc[k] += v
-            else:
-                dr.scatter_add(acc[k], v, self.index)
-
-    def compact(self, alive):
-        """None when no lane is alive; True when all are (nothing to gather); else the indices
-        of the live lanes into the current arrays, which become the lanes."""
-        count = dr.count(alive)
-        count = int(count[0]) if hasattr(count, "__len__") else int(count)
-        if count == 0:
-            return None
-        if count == dr.width(alive):
-            return True
-        keep = dr.compress(alive)
-        self.index = keep if self.index is None else dr.gather(mi.UInt32, self.index, keep)
-        return keep
 
 
 def roulette(particle_tau: float) -> tuple[int, float]:
@@ -359,10 +290,10 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         si0, sid0, hit0 = primary_hit(scene, ray, active, c)
         gt = ground_truth(ray, si0, sid0, hit0, c)
         acc = [dr.zeros(mi.Float, size) for _ in range(self.channel_count)]
-        # The paths still alive, compacted after every vertex (_Lanes); the random numbers are
+        # The paths still alive, compacted after every vertex (wavefront.Lanes); the random numbers are
         # drawn for the whole wavefront and gathered, so each path sees the numbers it would see
         # uncompacted.
-        lanes = _Lanes(sampler)
+        lanes = Lanes(sampler)
         # Per-node throughput beta_i = amp_i exp(-(c_i - rate) path) weight: amp_i the product
         # of rho_i and b_i / rate, path the camera side's length in water, weight the scalar
         # rest (1 / survival of Russian roulette).
@@ -497,7 +428,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             if keep is None:
                 break
             if keep is not True:
-                amp, path, weight, cur, from_water, last_pdf, reference, reference_depth = _gather(
+                amp, path, weight, cur, from_water, last_pdf, reference, reference_depth = gather_state(
                     (amp, path, weight, cur, from_water, last_pdf, reference, reference_depth), keep)
                 alive = mi.Bool(True)
         # The last vertex's scatters into acc are still pending: Mitsuba's film would read acc

@@ -297,8 +297,9 @@ def test_the_stratified_sampler_is_unbiased_and_less_noisy():
                                                     ("IB", 1.5, 8), ("IB", 8.3, 8), ("3C", 8.3, 8)])
 def test_roulette_starts_early_only_in_water_without_particles(water, depth_m, start):
     """Where the particles' scattering optical depth above the camera is small, Russian roulette
-    runs from the second vertex with a survival cap of 0.25 (full_transport.roulette); with particles (IB even at 1.5 m,
-    where early roulette measured 0.28x the efficiency) from the eighth."""
+    runs from the second vertex with a survival cap of 0.25 (full_transport.roulette); with
+    particles (IB even at 1.5 m, where early roulette measured 0.28x the efficiency) from the
+    eighth, capped at 0.95."""
     from colorshift.sim.render.render import Renderer
 
     r = _thesis(water, "camera.width=8", "camera.height=6", f"camera.depth_m={depth_m}")

@@ -209,9 +209,6 @@ def segment_end(scene, ray, active, consts: SceneConstants, far: float):
     return si, sid, hit, t_end, up
 
 
-#: Default share of the directions leaving an object (both integrators) or a scattering event
-#: (full-transport) that are drawn around the refracted sun from the phase function
-#: (``render.sun_lobe``; see :func:`sample_object_direction`).
 def sample_distance(rate: float, t_end, u):
     """A distance s in [0, t_end) with density rate e^(-rate s) / (1 - e^(-rate t_end)) from a
     uniform u; returns (s, 1 / pdf(s)). Finite for every u in [0, 1] (u = 1 included): Mitsuba's
@@ -223,6 +220,9 @@ def sample_distance(rate: float, t_end, u):
     return s, norm / (rate * dr.exp(-rate * s))
 
 
+#: Default share of the directions leaving an object (both integrators) or a scattering event
+#: (full-transport) that are drawn around the refracted sun from the phase function
+#: (``render.sun_lobe``; see :func:`sample_object_direction`).
 SUN_LOBE = 0.5
 
 

@@ -64,9 +64,9 @@ the path's spectral throughput on the fixed wavelength quadrature of
   the third, then 310 k, 209 k, 152 k, 118 k, 98 k. Measured (2026-12-24, thesis scene 160 x 90,
   16 spp, relative MSE against a 1024 spp reference, render time, both medians of 5):
   roulette from vertex 2 against 8 gave 1/(MSE t) 1.20x in Jerlov I (tau_p 0.003), 1.09x in
-  pure water (0), 1.10x in IA (0.023; 1.22x at 1.5 m), and 0.28x in IB at 1.5 m (tau_p 0.10), 0.13x in IB at
-  8.3 m (0.54), 0.14x in III, 0.53x in 3C: with particles, the survivors' weights 1 / q meet the
-  forward peak of their phase function towards the sun as fireflies. The threshold lies between
+  pure water (0), 1.10x in IA (0.023; 1.22x at 1.5 m), and 0.28x in IB at 1.5 m (tau_p 0.10),
+  0.13x in IB at 8.3 m (0.54), 0.14x in III, 0.53x in 3C: with particles, the survivors'
+  weights 1 / q meet the forward peak of their phase function towards the sun as fireflies. The threshold lies between
   the measured 0.023 (IA at 8.3 m, rule: vertex 2) and 0.10; it is not resolved more finely.
   The cap: of 0.95, 0.5, 0.25 and 0.1, 0.25 had the best 1/(pixel variance x time) in the
   thesis scene (8.3 m / 2 m and 5 m / 8.3 m) and the sandy bottom, all Jerlov I, 160 x 90, 16 spp:

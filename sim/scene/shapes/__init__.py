@@ -26,7 +26,7 @@ from __future__ import annotations
 from colorshift.limits import POINT_DEPTH_M
 from colorshift.sim.scene.keys import REQUIRED, Key
 from colorshift.sim.scene.shapes import colonies, coral, terrain
-from colorshift.sim.scene.shapes.base import merge, place
+from colorshift.sim.scene.shapes.base import place
 
 MAX_FACES = 4_000_000
 
@@ -154,14 +154,12 @@ def build_pieces(obj: dict, rng, *, surface=None) -> list:
     return pieces
 
 
-def build_mesh(obj: dict, rng, *, surface=None):
-    """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS` (a colony field:
-    its colonies merged, :func:`build_pieces`)."""
+def build_mesh(obj: dict, rng):
+    """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS` other than
+    ``colonies`` (whose pieces :func:`build_pieces` builds)."""
     from colorshift.errors import InputError
 
     kind = obj["kind"]
-    if kind == "colonies":
-        return merge(build_pieces(obj, rng, surface=surface))
     mesh = _GENERATORS[kind](obj, rng)
     if kind == "rubble":
         x, y = obj["center_m"]

@@ -197,11 +197,14 @@ def ground_truth(ray, si, sid, hit, consts: SceneConstants):
             obj, mat, dr.select(hit, 1.0, 0.0), obj * obj]
 
 
-def segment_end(scene, ray, active, consts: SceneConstants, far: float):
+def segment_end(scene, ray, active, consts: SceneConstants, far: float, first_hit=None):
     """The next object along a ray in water: (si, sid, hit, t_end, up). ``t_end`` is the distance
     to that object, or to the surface z = 0 for a ray that rises, or ``far``; ``hit`` is true only
-    for an object before the surface (the water's boundary box, if any, does not count)."""
-    si, sid, hit = primary_hit(scene, ray, active, consts)
+    for an object before the surface (the water's boundary box, if any, does not count).
+    ``first_hit``: :func:`primary_hit` of this very ray, where the caller has it already (an
+    intersection is not merged by Dr.Jit's common-subexpression elimination: tracing the camera
+    ray twice cost a ray per sample)."""
+    si, sid, hit = primary_hit(scene, ray, active, consts) if first_hit is None else first_hit
     up = ray.d.z > 0
     to_surface = dr.select(up, -ray.o.z / dr.maximum(ray.d.z, 1e-9), far)
     hit &= si.t <= to_surface

@@ -314,7 +314,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 lights["sky"] = [mi.Float(0.0) for _ in range(self.n)]
             last = self.max_depth < 2 or depth + 2 >= self.max_depth
             lanes.draw(self._dims(depth, last))
-            si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.far)
+            si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.far,
+                                                  first_hit=(si0, sid0, hit0) if depth == 0 else None)
             if self.scatters:
                 u = lanes.next_1d()
                 s = -dr.log(1.0 - u) / self.rate

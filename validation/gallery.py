@@ -10,7 +10,11 @@ from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it
 with the Monte-Carlo noise removed, from a second render with the next seed, fitted up to
 ``alpha_fit_hi_cpp`` cycles/pixel, where the scene's power still exceeds the noise's, and
 ``alpha_direct`` of the noise-free analytic-integrator image of the same scene: direct light on the
-same meshes and materials, no shadows or scattered light). The thesis case as
+same meshes and materials, no shadows or scattered light, imaged at ``DIRECT_SUPERSAMPLE`` times the
+resolution and averaged back, so that its pixels integrate their footprint as the render's box
+filter does; ``alpha_direct_centre``: the same image with one ray per pixel centre, which keeps
+the power near Nyquist that a pixel's footprint removes and reads 0.09-0.11 flatter on the
+families, 2026-12-24). The thesis case as
 it was before the reef rebuild (``benchmarks/scenes/``, source checkout) is rendered beside the
 others. The renders themselves go to ``OUT/renders/<name>``
 unless ``--keep-renders`` is off (the default removes them).
@@ -54,6 +58,27 @@ def gallery_scenes() -> list[tuple[str, Path]]:
     return out
 
 
+#: The analytic image behind ``alpha_direct`` is rendered at this many times the gallery's width and
+#: height and averaged back (:func:`colorshift.validation.image_stats.pixel_means`): 16 rays per pixel.
+DIRECT_SUPERSAMPLE = 4
+
+
+def direct_alphas(scene: Path, sets, *, width: int, height: int, factor: int = DIRECT_SUPERSAMPLE):
+    """(alpha of the analytic image with pixel footprints, alpha with one ray per pixel centre)
+    for ``scene`` with the overrides ``sets`` at width x height (module docstring)."""
+    from colorshift.sim.render.render import render as run
+    from colorshift.sim.scene.resolve import resolve
+    from colorshift.sim.scene.spec import load_scene
+    from colorshift.validation import image_stats
+
+    def analytic(k):
+        spec = load_scene(scene, [*sets, f"camera.width={width * k}", f"camera.height={height * k}"])
+        return run(resolve(spec), integrator="analytic", progress=False).linear["none"]
+
+    footprint = image_stats.pixel_means(analytic(factor), factor)
+    return image_stats.spectral_slope(footprint), image_stats.spectral_slope(analytic(1))
+
+
 def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, spp: int,
                overrides=()) -> dict:
     """Render ``scene`` into ``out/renders/name``; copy its PNGs to ``out``; return its row."""
@@ -85,8 +110,7 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     corrected = image_stats.noise_corrected_spectrum(a, b)
     # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
     # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
-    direct = run(resolved, integrator="analytic", progress=False)
-    alpha_direct = image_stats.spectral_slope(direct.linear["none"])
+    alpha_direct, alpha_centre = direct_alphas(scene, sets, width=width, height=height)
     rel = scene.resolve()
     try:
         rel = rel.relative_to(ROOT)
@@ -95,7 +119,7 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
             "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(corrected.alpha, 3),
             "alpha_fit_hi_cpp": round(corrected.f_hi_cpp, 3), "alpha_raw": round(alpha_raw, 3),
-            "alpha_direct": round(alpha_direct, 3)}
+            "alpha_direct": round(alpha_direct, 3), "alpha_direct_centre": round(alpha_centre, 3)}
 
 
 def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
@@ -113,14 +137,15 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
         scenes = [(n, p) for n, p in scenes if n in only]
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    echo(f"{'scene':<26} {'alpha':>6} {'fit to':>7} {'raw':>6} {'direct':>7} {'render_s':>9}   "
+    echo(f"{'scene':<26} {'alpha':>6} {'fit to':>7} {'raw':>6} {'direct':>7} {'centre':>7} {'render_s':>9}   "
          "(alpha: noise-corrected, two seeds, fitted up to 'fit to' cycles/pixel where the scene's power "
-         "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene)")
+         "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene, "
+         f"{DIRECT_SUPERSAMPLE} x {DIRECT_SUPERSAMPLE} rays per pixel averaged; centre: one ray per pixel centre)")
     for name, path in scenes:
         row = render_one(name, path, out, width=width, height=height, spp=spp)
         rows.append(row)
         echo(f"{name:<26} {row['alpha']:>6.2f} {row['alpha_fit_hi_cpp']:>7.3f} {row['alpha_raw']:>6.2f} "
-             f"{row['alpha_direct']:>7.2f} {row['render_s']:>9.1f}")
+             f"{row['alpha_direct']:>7.2f} {row['alpha_direct_centre']:>7.2f} {row['render_s']:>9.1f}")
     if not keep_renders:
         shutil.rmtree(out / "renders", ignore_errors=True)
     from colorshift.files import atomic_write_text

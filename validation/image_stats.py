@@ -132,6 +132,21 @@ def spectral_slope(image, **kw) -> float:
     return power_spectrum(image, **kw).alpha
 
 
+def pixel_means(image, factor: int) -> np.ndarray:
+    """Each ``factor`` x ``factor`` block of ``image`` (H x W or H x W x C; H and W multiples of
+    ``factor``) averaged into one pixel: an image point-sampled at ``factor`` times the resolution
+    becomes one whose pixels integrate their footprint, as a render's box filter (and a sensor's
+    pixel) do. Point sampling keeps the power near the Nyquist frequency that the footprint
+    removes (sinc^2: 0.83 at 0.236 cycles/pixel), so a point-sampled image reads flatter."""
+    a = np.asarray(image, dtype=np.float64)
+    k = int(factor)
+    if k < 1 or a.ndim not in (2, 3) or a.shape[0] % k or a.shape[1] % k:
+        raise InputError(f"pixel_means needs an H x W (x C) image whose sides are multiples of the factor "
+                         f"{factor}, not shape {a.shape}")
+    h, w = a.shape[0] // k, a.shape[1] // k
+    return a.reshape(h, k, w, k, *a.shape[2:]).mean(axis=(1, 3))
+
+
 def power_law_noise(*, alpha: float, shape=(256, 256), seed: int = 0) -> np.ndarray:
     """A Gaussian random image whose power spectrum is exactly proportional to f^-alpha in
     expectation (random phases, Rayleigh amplitudes): the synthetic test image."""

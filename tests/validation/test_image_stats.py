@@ -82,3 +82,34 @@ def test_the_command_prints_raw_and_noise_corrected_alpha(tmp_path, capsys):
     assert S.main(["--pair", str(paths[0]), str(small)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("image_stats: error:") and "differ in size" in err and err.count("\n") == 1
+
+
+def test_pixel_means_average_each_footprint():
+    # A step edge a quarter of the way into pixel 1, sampled at 4 points per pixel and axis.
+    fine = np.zeros((8, 16))
+    fine[:, 5:] = 1.0
+    coarse = S.pixel_means(fine, 4)
+    assert coarse.shape == (2, 4)
+    assert np.array_equal(coarse[0], [0.0, 0.75, 1.0, 1.0])
+    rgb = np.stack([fine, 2 * fine, 3 * fine], -1)
+    assert np.array_equal(S.pixel_means(rgb, 4)[..., 2], 3 * coarse)
+    assert np.array_equal(S.pixel_means(fine, 1), fine)
+    with pytest.raises(InputError, match="multiples of the factor 3"):
+        S.pixel_means(fine, 3)
+
+
+def test_pixel_footprints_steepen_the_slope_by_the_box_filter_alone():
+    """A 1/f^2 image at 4x the resolution, averaged per pixel, reads 2 plus the box filter's own
+    steepening over the fit band (sinc^2: 0.054), within a stated 0.06 (bias and spread of the
+    estimate over 4 seeds); the same image point-sampled (one value per pixel, power above the
+    Nyquist frequency folded back) is the negative control: more than 0.1 flatter."""
+    f = np.geomspace(S.LOW_CYCLES / 256, S.HIGH_CPP, 64)
+    box = -np.polyfit(np.log(f), np.log(np.sinc(f) ** 2), 1)[0]
+    assert 0.04 < box < 0.07
+    footprint, point = [], []
+    for seed in range(4):
+        fine = S.power_law_noise(alpha=2.0, shape=(1024, 1024), seed=seed)
+        footprint.append(S.spectral_slope(S.pixel_means(fine, 4)))
+        point.append(S.spectral_slope(fine[1::4, 1::4]))
+    assert abs(np.mean(footprint) - (2.0 + box)) < 0.06
+    assert np.mean(point) < np.mean(footprint) - 0.1

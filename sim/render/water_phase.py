@@ -41,7 +41,9 @@ class DrJitPhase:
         self.n_components = len(nodes)
         self.dists = [mi.ContinuousDistribution(mi.ScalarVector2f(-1.0, 1.0), mi.Float(row.astype(np.float32)))
                       for row in nodes]
-        self.q = [float(x) for x in q / q.sum()]
+        # The components' sampling weights, opaque: a new water reuses the kernels
+        # (colorshift.sim.render.integrators.common.opaque_float).
+        self.q = [dr.opaque(mi.Float, float(x)) for x in q / q.sum()]
 
     def component_values(self, cos_theta, active=True):
         """p_k(mu) for every component, 1/sr (list of Float)."""

@@ -52,8 +52,29 @@ def refracted_sun_disk(*, to_sun, half_angle_air_rad: float, refractive_index: f
     return e_r, e_phi, a_r, a_phi, float(np.pi * a_r * a_phi)
 
 
+def opaque_float(value: float):
+    """A width-1 Float held in memory, not as a literal (:func:`drjit.opaque`).
+
+    Why: a Python float in Dr.Jit arithmetic becomes a literal in the kernel's code, so every new
+    value (another sun zenith, water type, depth or filter) is a new kernel to compile. The
+    full-transport vertex kernels took 3.4-3.8 s to compile for each new sun or water at 96 x 54
+    (against 0.23 s for the render itself), once per dataset sample whose sun or water is drawn
+    at random. Held opaque, the values change and the kernels stay the same."""
+    return dr.opaque(mi.Float, float(value))
+
+
+def opaque_vector(values):
+    """A width-1 Vector3f held in memory (:func:`opaque_float`)."""
+    v = mi.Vector3f(*[float(x) for x in values])
+    dr.make_opaque(v)
+    return v
+
+
 class SceneConstants:
-    """Dr.Jit copies of what an integrator needs to know about the scene."""
+    """Dr.Jit copies of what an integrator needs to know about the scene. The per-scene numbers
+    the kernels read are opaque (:func:`opaque_float`), so kernels are reused from scene to
+    scene; ``sun_sec_value`` and ``camera_depth_m`` are the host's copies, for decisions made
+    before tracing."""
 
     def __init__(self, *, shape_ids, material_of_shape, object_of_shape, origin, forward, to_sun, sun_travel,
                  sun_sec, refractive_index, window_half_angle, surface_shape_id=None,
@@ -68,31 +89,33 @@ class SceneConstants:
         self.surface_shape_id = surface_shape_id
         # Mitsuba starts camera rays at the near clipping plane, so distances are measured from
         # the camera's centre of projection instead of from ray.o.
-        self.origin = mi.Point3f(*[float(x) for x in origin])
+        self.origin = mi.Point3f(opaque_vector(origin))
         self.camera_depth_m = max(-float(origin[2]), 0.0)
-        self.forward = mi.Vector3f(*[float(x) for x in forward])
-        self.to_sun = mi.Vector3f(*[float(x) for x in to_sun])
-        self.sun_travel = mi.Vector3f(*[float(x) for x in sun_travel])
-        self.sun_sec = float(sun_sec)
-        self.n = float(refractive_index)
-        self.window_half_angle = float(window_half_angle)
+        self.forward = opaque_vector(forward)
+        self.to_sun = opaque_vector(to_sun)
+        self.sun_travel = opaque_vector(sun_travel)
+        self.sun_sec_value = float(sun_sec)
+        self.sun_sec = opaque_float(sun_sec)
+        n_value = float(refractive_index)
+        self.n = opaque_float(n_value)
+        self.window_half_angle = opaque_float(window_half_angle)
         # The sun's disk (0 = a point sun): jittered shadow rays and the disk seen in the window.
         self.sun_disk = float(sun_angular_radius_deg) > 0
         e_r, e_phi, a_r, a_phi, omega = refracted_sun_disk(
-            to_sun=to_sun, half_angle_air_rad=np.radians(float(sun_angular_radius_deg)), refractive_index=self.n)
-        self.sun_e_r = mi.Vector3f(*[float(x) for x in e_r])
-        self.sun_e_phi = mi.Vector3f(*[float(x) for x in e_phi])
-        self.sun_a_r, self.sun_a_phi = float(a_r), float(a_phi)
-        self.sun_disk_solid_angle_sr = float(omega)
+            to_sun=to_sun, half_angle_air_rad=np.radians(float(sun_angular_radius_deg)), refractive_index=n_value)
+        self.sun_e_r = opaque_vector(e_r)
+        self.sun_e_phi = opaque_vector(e_phi)
+        self.sun_a_r, self.sun_a_phi = opaque_float(a_r), opaque_float(a_phi)
+        self.sun_disk_solid_angle_sr = opaque_float(omega)
         # Snell's window, sampled in theta with probability proportional to g(theta) sin(theta).
-        edges = np.linspace(0.0, self.window_half_angle, WINDOW_BINS + 1)
-        fine = np.linspace(0.0, self.window_half_angle, WINDOW_BINS * 16 + 1)
+        edges = np.linspace(0.0, float(window_half_angle), WINDOW_BINS + 1)
+        fine = np.linspace(0.0, float(window_half_angle), WINDOW_BINS * 16 + 1)
         from colorshift.sim.light.surface import underwater_sky_radiance_factor
 
-        dens = underwater_sky_radiance_factor(fine, self.n) * np.sin(fine)
+        dens = underwater_sky_radiance_factor(fine, n_value) * np.sin(fine)
         cdf = np.concatenate([[0.0], np.cumsum((dens[1:] + dens[:-1]) / 2 * np.diff(fine))])
         mass = np.diff(np.interp(edges, fine, cdf))
-        self.window_bin_width = float(edges[1] - edges[0])
+        self.window_bin_width = opaque_float(edges[1] - edges[0])
         self.window = mi.DiscreteDistribution(mi.Float(mass.astype(np.float32)))
         self.window_solid_angle_integral = float(2 * np.pi * cdf[-1])  # integral of g over the window
 

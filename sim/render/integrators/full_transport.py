@@ -100,8 +100,8 @@ import mitsuba as mi
 import numpy as np
 
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants,
-                                                      ground_truth, primary_hit, sample_object_direction, segment_end,
-                                                      sun_lobe_pdf)
+                                                      ground_truth, opaque_float, primary_hit, sample_object_direction,
+                                                      segment_end, sun_lobe_pdf)
 from colorshift.sim.render.integrators.wavefront import Lanes, gather_state
 from colorshift.sim.render.water_phase import DrJitPhase
 
@@ -169,14 +169,25 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.lobe = self.sun_lobe if (self.scatters and self.use_sun) else 0.0
         # Russian roulette's gain per metre climbed (module docstring): direct sunlight at the
         # band's lowest attenuation; the sky's window is near the zenith, sec ~ 1.
-        self.rr_gain_per_m = self.rate * (consts.sun_sec if self.use_sun else 1.0)
+        self.rr_gain_per_m = self.rate * (consts.sun_sec_value if self.use_sun else 1.0)
         # Particle scattering optical depth above the camera along the refracted sun, at the
         # band's least attenuated node: where it is small, roulette can start early.
         i_min = int(np.argmin(self.c))
         b_particles = self.b[i_min] * (self.particle_fraction[i_min] if self.particle_fraction else 0.0)
-        self.particle_tau = b_particles * consts.camera_depth_m * (consts.sun_sec if self.use_sun else 1.0)
+        self.particle_tau = b_particles * consts.camera_depth_m * (consts.sun_sec_value if self.use_sun else 1.0)
         start, self.rr_cap = roulette(self.particle_tau)
         self.rr_start = self.rr_depth if self.rr_depth is not None else start
+        # What the kernels read, held opaque (common.opaque_float): a new water, filter, camera or
+        # sun changes these values, not the kernels, so nothing is compiled again.
+        k = opaque_float
+        self.k_c = [k(x) for x in self.c]
+        self.k_decay = [k(x - self.rate) for x in self.c]          # c_i - rate
+        self.k_b_rate = [k(x / self.rate) for x in self.b] if self.scatters else None
+        self.k_fraction = [k(x) for x in self.particle_fraction] if self.particle_fraction else None
+        self.k_rate, self.k_far = k(self.rate), k(self.far)
+        self.k_rr_gain_per_m, self.k_rr_cap = k(self.rr_gain_per_m), k(self.rr_cap)
+        self.k_q = {source: [[k(x) for x in row] for row in weights]
+                    for source, weights in (("sun", self.q_sun), ("sky", self.q_sky)) if weights is not None}
         self.ready = True
 
     def aov_names(self):
@@ -190,7 +201,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         if self.particle_fraction is None:
             return [vals[0]] * self.n, pdf
         diff = vals[1] - vals[0]
-        return [dr.fma(diff, f, vals[0]) for f in self.particle_fraction], pdf
+        return [dr.fma(diff, f, vals[0]) for f in self.k_fraction], pdf
 
     def _water_pdf(self, pdf_path, direction, active):
         """The density (1/sr) of a continuation from a scattering event: the phase function around
@@ -201,16 +212,15 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         return dr.fma(around_sun, self.lobe, (1.0 - self.lobe) * pdf_path)
 
     def _fold(self, lights):
-        """Channel values sum_s sum_i Q_ski L_si of per-node radiances (Q as literals)."""
+        """Channel values sum_s sum_i Q_ski L_si of per-node radiances (Q opaque: every weight is
+        read, zero or not, so that the kernel is the same for every camera and filter)."""
         out = [mi.Float(0.0) for _ in range(self.channel_count)]
         for source, radiance in lights.items():
-            weights = self.q_sun if source == "sun" else self.q_sky
+            weights = self.k_q[source]
             for k in range(self.channel_count):
-                row = weights[k]
                 v = out[k]
                 for i in range(self.n):
-                    if row[i] != 0.0:
-                        v = dr.fma(radiance[i], float(row[i]), v)
+                    v = dr.fma(radiance[i], weights[k][i], v)
                 out[k] = v
         return out
 
@@ -218,7 +228,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         """A source met at the end of the segment (no next-event sample): radiance_i += amp_i
         exp(-(c_i - rate) path) fac on the lanes ``seen``."""
         for i in range(self.n):
-            radiance[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-(self.c[i] - self.rate) * path), fac, radiance[i]),
+            radiance[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-self.k_decay[i] * path), fac, radiance[i]),
                                     radiance[i])
 
     def _dims(self, depth, last):
@@ -276,7 +286,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             for i in range(self.n):
                 # exp(-c_i (path + length)) / exp(-rate path): the camera side's transmittance
                 # over its sampling probability (no overflow: c_i >= rate).
-                e = dr.exp(dr.fma(-(self.c[i] - self.rate), path, -self.c[i] * length))
+                e = dr.exp(dr.fma(-self.k_decay[i], path, -self.k_c[i] * length))
                 geom = dr.select(on_object, w_obj, ph[i])
                 # select, not a zero weight: a lane that is not lit may hold inf or NaN.
                 radiance[i] = dr.select(ok, dr.fma(node[i] * e, w * geom, radiance[i]), radiance[i])
@@ -314,11 +324,11 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 lights["sky"] = [mi.Float(0.0) for _ in range(self.n)]
             last = self.max_depth < 2 or depth + 2 >= self.max_depth
             lanes.draw(self._dims(depth, last))
-            si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.far,
+            si, sid, hit, t_end, up = segment_end(scene, cur, alive, c, self.k_far,
                                                   first_hit=(si0, sid0, hit0) if depth == 0 else None)
             if self.scatters:
                 u = lanes.next_1d()
-                s = -dr.log(1.0 - u) / self.rate
+                s = -dr.log(1.0 - u) / self.k_rate
                 in_water = alive & (s < t_end)
             else:
                 s = mi.Float(0.0)
@@ -329,18 +339,18 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             if self.scatters:
                 # b_i / rate, in amp: b_i <= c_i keeps it near 1 (no underflow on long paths).
                 for i in range(self.n):
-                    amp[i] = dr.select(in_water, amp[i] * (self.b[i] / self.rate), amp[i])
+                    amp[i] = dr.select(in_water, amp[i] * self.k_b_rate[i], amp[i])
             if depth == 0 and self.q_sky is not None:
                 # The window seen along the camera ray (not scattered, not blocked).
-                window = alive & ~in_water & ~hit & up & (t_end < self.far)
+                window = alive & ~in_water & ~hit & up & (t_end < self.k_far)
                 fac = dr.select(window, c.sky_factor(cur.d.z), 0.0)
                 sky = lights["sky"]
                 for i in range(self.n):
-                    sky[i] = fac * dr.exp(-(self.c[i] - self.rate) * path)
+                    sky[i] = fac * dr.exp(-self.k_decay[i] * path)
             if depth > 0 and self.q_sky is not None and self.scatters:
                 # The window seen after a phase-sampled scattering: the sky's share of the balance
                 # heuristic (the other share is _nee's window sample).
-                escaped = alive & from_water & ~in_water & ~hit & up & (t_end < self.far)
+                escaped = alive & from_water & ~in_water & ~hit & up & (t_end < self.k_far)
                 pdf_light = c.window_pdf(cur.d)
                 fac = dr.select(escaped, c.sky_factor(cur.d.z) * weight * last_pdf
                                 / dr.maximum(last_pdf + pdf_light, 1e-30), 0.0)
@@ -350,7 +360,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 # (weight 1), or after a phase-sampled scattering, with the balance weight that
                 # _nee's disk samples complement. After an object no disk is counted here: the
                 # cosine-sampled continuation leaves the disk to next-event estimation alone.
-                seen = alive & ~in_water & ~hit & up & (t_end < self.far)
+                seen = alive & ~in_water & ~hit & up & (t_end < self.k_far)
                 if depth == 0:
                     mis = mi.Float(1.0)
                 else:
@@ -415,8 +425,8 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 # and roulette on it would turn the survivors into fireflies; likewise paths
                 # from dark objects.
                 climbed = reference_depth - dr.maximum(-x.z, 0.0)
-                gain = dr.exp(dr.minimum(self.rr_gain_per_m * climbed, 30.0))
-                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, self.rr_cap)
+                gain = dr.exp(dr.minimum(self.k_rr_gain_per_m * climbed, 30.0))
+                q = dr.minimum(m * weight / dr.maximum(reference, 1e-30) * gain, self.k_rr_cap)
                 survive = (lanes.next_1d() < q) & (q > 0)
                 vertex &= survive
                 weight = dr.select(vertex, weight / q, weight)

@@ -116,6 +116,38 @@ def test_same_seed_same_image_and_another_seed_differs():
         assert np.all(np.isfinite(a.linear[name])) and np.all(a.linear[name] >= 0)
 
 
+def _vertex_kernels(resolved):
+    """(hash, width) of the vertex kernels of one render, in order (Dr.Jit's kernel history)."""
+    import drjit as dr
+
+    from colorshift.sim.render.render import render
+
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        render(resolved, integrator="full-transport", spp=4, seed=1, progress=False)
+        history = dr.kernel_history()
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    return [(k["hash"], k["size"]) for k in history if k.get("operation_count", 0) > 2000]
+
+
+def test_a_new_sun_water_or_depth_reuses_the_compiled_kernels():
+    """The numbers that change from scene to scene reach the kernels as opaque values
+    (integrators/common.py, opaque_float), so two thesis scenes that differ in water type, sun
+    zenith and camera depth run the same first two vertex kernels (same code, by hash): nothing to
+    compile for a dataset sample with another sun or water (3.4-3.8 s a time at 96 x 54 when they
+    were literals). Negative control: render.sun_lobe = 0 leaves the sun lobe out of the code, and
+    the kernels differ."""
+    small = ("camera.width=24", "camera.height=16")
+    base = _vertex_kernels(_thesis("I", *small))
+    other = _vertex_kernels(_thesis("IA", *small, "sun.zenith_deg=45", "camera.depth_m=5.0"))
+    no_lobe = _vertex_kernels(_thesis("I", *small, "render.sun_lobe=0"))
+    assert len(base) >= 2 and len(other) >= 2
+    assert [h for h, _ in base[:2]] == [h for h, _ in other[:2]]
+    assert base[0][0] != no_lobe[0][0]
+
+
 TURBID = {"type": "3C"}
 
 

@@ -24,7 +24,9 @@ are the path types the integrator meets: source in {sun, sky} x b^m (m = 0, 1, 2
 (``max_relative_error``); ``tests/sim/test_full_transport.py`` checks it independently on other
 path lengths: below 0.5 % for paths with one reflection, below 1 % for paths that meet two
 objects (the product of two measured spectra, which the node search does not test: adding the
-pairs to it costs ~20 s per scene and still ends at the node cap).
+pairs to it cost ~20 s per scene before the search was made incremental on 2026-12-24, not
+re-measured since, and still ends at the node cap). The search takes 0.1-0.25 s per scene
+(0.7-1.4 s before it was incremental; same nodes and weights on ten scenes and waters).
 """
 
 from __future__ import annotations
@@ -82,23 +84,57 @@ def _test_spectra(scattering, reflectance):
     return np.array(out)
 
 
-def _errors(weights, index, spectra, attenuation, paths, phi):
-    """Relative error (C, S, P) of the node quadrature and the per-interval error indicator."""
-    decay = np.exp(-np.outer(paths, attenuation))                    # (P, l)
-    integrand = spectra[:, None, :] * decay[None, :, :]              # (S, P, l)
-    exact = np.einsum("kl,spl->ksp", weights, integrand)
-    approx_l = integrand[..., index] @ phi.T                         # (S, P, l) interpolated
-    diff = approx_l - integrand
-    err = np.einsum("kl,spl->ksp", weights, diff)
-    scale = np.maximum(exact, 1e-300)
-    counted = exact >= FLOOR * exact[..., :1]
-    rel = np.where(counted, np.abs(err) / scale, 0.0)
-    # Indicator per grid point: worst |W diff| / exact over channels, spectra and paths.
-    inv = np.where(counted, 1.0 / scale, 0.0)                       # (k, S, P)
-    local = np.zeros(diff.shape[-1])
-    for k in range(weights.shape[0]):
-        local = np.maximum(local, (np.abs(diff) * inv[k][..., None]).max(axis=(0, 1)) * weights[k])
-    return rel, local
+class _NodeSearch:
+    """The test integrals of :func:`build` and the interpolation error of the current nodes.
+
+    What does not depend on the nodes (the integrands, their exact integrals, which of them count)
+    is computed once. A split changes the interpolant only between the split interval's two
+    nodes, so :meth:`split` recomputes the difference and the per-grid-point indicator there
+    alone (the indicator was 90 % of the search's time when it was recomputed everywhere, 53
+    times for 64 nodes); the relative errors are summed over the whole band each time."""
+
+    def __init__(self, weights, spectra, attenuation, paths):
+        self.weights = weights                                                    # (k, l)
+        decay = np.exp(-np.outer(paths, attenuation))                             # (P, l)
+        self.integrand = spectra[:, None, :] * decay[None, :, :]                 # (S, P, l)
+        exact = np.einsum("kl,spl->ksp", weights, self.integrand)
+        self.scale = np.maximum(exact, 1e-300)
+        self.counted = exact >= FLOOR * exact[..., :1]
+        self.inv = np.where(self.counted, 1.0 / self.scale, 0.0)                  # (k, S, P)
+        # Outside the nodes' span the interpolant is 0.
+        self.diff = -self.integrand.copy()
+        self.local = np.zeros(self.integrand.shape[-1])
+
+    def set_nodes(self, nodes):
+        """Interpolate between every pair of neighbouring nodes."""
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            self._interpolate(a, b)
+
+    def split(self, a: int, m: int, b: int):
+        """Node m is added between the neighbours a < m < b."""
+        self._interpolate(a, m)
+        self._interpolate(m, b)
+
+    def _interpolate(self, a: int, b: int):
+        """The linear interpolant between nodes a and b (the hat functions phi_a, phi_b there)."""
+        cols = slice(a, b + 1)
+        t = (np.arange(a, b + 1, dtype=float) - a) / (b - a)
+        f = self.integrand
+        approx = f[..., a, None] * (1.0 - t) + f[..., b, None] * t
+        diff = approx - f[..., cols]
+        self.diff[..., cols] = diff
+        # Indicator per grid point: worst |W diff| / exact over channels, spectra and paths.
+        size = np.abs(diff)
+        local = np.zeros(b - a + 1)
+        for k in range(self.weights.shape[0]):
+            local = np.maximum(local, (size * self.inv[k][..., None]).max(axis=(0, 1)) * self.weights[k, cols])
+        self.local[cols] = local
+
+    def relative_errors(self) -> np.ndarray:
+        """Relative error (C, S, P) of the node quadrature of every test integral (0 where the
+        integral is below FLOOR of its value at P = 0)."""
+        err = np.moveaxis(self.diff @ self.weights.T, -1, 0)                     # (k, S, P), by BLAS
+        return np.where(self.counted, np.abs(err) / self.scale, 0.0)
 
 
 def build(weights: np.ndarray, attenuation_per_m: np.ndarray, scattering_per_m: np.ndarray,
@@ -126,19 +162,20 @@ def build(weights: np.ndarray, attenuation_per_m: np.ndarray, scattering_per_m: 
     paths = np.linspace(0.0, p_max, PATH_SAMPLES)
     n_band = hi - lo + 1
     nodes = sorted(set(np.round(np.linspace(0, n_band - 1, min(start_nodes, n_band))).astype(int).tolist()))
+    search = _NodeSearch(Wb, spectra, cb, paths)
+    search.set_nodes(nodes)
     while True:
-        idx = np.array(nodes)
-        phi = hat_matrix(idx, n_band)
-        rel, local = _errors(Wb, idx, spectra, cb, paths, phi)
-        worst = float(rel.max())
+        worst = float(search.relative_errors().max())
         if worst <= tolerance or len(nodes) >= max_nodes:
             break
         # Split the interval that holds the largest local error.
-        gaps = [(local[a:b + 1].sum(), a, b) for a, b in zip(nodes[:-1], nodes[1:]) if b - a > 1]
+        gaps = [(search.local[a:b + 1].sum(), a, b) for a, b in zip(nodes[:-1], nodes[1:]) if b - a > 1]
         if not gaps:
             break
         _, a, b = max(gaps)
-        nodes = sorted(set(nodes + [(a + b) // 2]))
+        m = (a + b) // 2
+        nodes = sorted(set(nodes + [m]))
+        search.split(a, m, b)
     idx = np.array(nodes)
     q = (Wb @ hat_matrix(idx, n_band)).reshape(n_src, n_ch, len(idx))
     return Quadrature(wavelength_nm=GRID_NM[lo + idx].astype(float), index=lo + idx, weights=q,

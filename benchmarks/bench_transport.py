@@ -30,6 +30,13 @@
    the standard deviation of a pixel over two seeds relative to the frame mean (sensor noise
    off), its kurtosis (fireflies make it large), and the render time. Also
    ``python -m benchmarks.bench_transport --sun-lobe``.
+7. **Scene variety**, what a dataset pays for samples that differ: thesis scenes whose water
+   (I, IA, IB, II), sun zenith (10-60 degrees) and camera depth (3-12 m) are drawn at random, each
+   resolved, built and rendered from scratch as a dataset sample is, against the same number of
+   samples of one fixed scene made the same way (the baseline, measured in the same run): the
+   ratio of their median seconds per sample (build and render; goal: near 1, nothing compiled for
+   a new sun or water) and the kernels each sequence compiled after its first sample. Also
+   ``python -m benchmarks.bench_transport --scene-variety``.
 """
 
 from __future__ import annotations
@@ -291,6 +298,49 @@ def sun_lobe(*, width=160, height=90, spp=64, log=print):
     return out
 
 
+def _compiled(history) -> int:
+    """Kernels of a Dr.Jit kernel history that were compiled (found in neither the memory nor
+    the disk cache)."""
+    import drjit as dr
+
+    return sum(1 for k in history if k.get("type") == dr.KernelType.JIT and not k.get("cache_hit", True)
+               and not k.get("cache_disk", False))
+
+
+def scene_variety(*, samples=6, width=96, height=54, spp=8, seed=2026, log=print):
+    """Part 7 (module docstring)."""
+    import drjit as dr
+
+    from colorshift.sim.render.render import Renderer
+
+    rng = np.random.default_rng(seed)
+    varied = [[f'water.type="{rng.choice(["I", "IA", "IB", "II"])}"', f"sun.zenith_deg={rng.uniform(10, 60):.3f}",
+               f"camera.depth_m={rng.uniform(3, 12):.3f}"] for _ in range(samples)]
+    fixed = [['water.type="I"', "sun.zenith_deg=30.0", "camera.depth_m=8.3"]] * samples
+    out = {}
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        for name, scenes in (("fixed", fixed), ("varied", varied)):
+            seconds, compiled = [], []
+            for k, extra in enumerate(scenes):
+                dr.kernel_history()
+                t0 = time.perf_counter()
+                Renderer(resolved_thesis(width, height, extra), integrator="full-transport").render(
+                    spp=spp, seed=k, progress=False)
+                seconds.append(time.perf_counter() - t0)
+                compiled.append(_compiled(dr.kernel_history()))
+            out[name] = {"seconds": [round(x, 3) for x in seconds], "compiled_kernels": compiled,
+                         "median_s": float(statistics.median(seconds[1:]))}
+            log(f"  {name:>6} scenes, {width} x {height} at {spp} spp, seconds per sample (build + render): "
+                f"{' '.join(f'{x:.2f}' for x in seconds)}; kernels compiled: {compiled}")
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    out["ratio_varied_over_fixed"] = out["varied"]["median_s"] / out["fixed"]["median_s"]
+    log(f"  median after the first sample: varied {out['varied']['median_s']:.2f} s, fixed "
+        f"{out['fixed']['median_s']:.2f} s, ratio {out['ratio_varied_over_fixed']:.2f} (goal: near 1)")
+    return out
+
+
 def run(*, quick: bool, log=print) -> dict:
     extra = {}
     if quick:
@@ -300,6 +350,7 @@ def run(*, quick: bool, log=print) -> dict:
         pair = large_pair(width=320, height=180, spp=4, log=log)
         disk = sun_disk(width=24, height=16, ref_spp=256, spp=8, repeats=2, log=log)
         lobe = sun_lobe(width=80, height=45, spp=16, log=log)
+        variety = scene_variety(samples=3, width=48, height=27, spp=4, log=log)
     else:
         conv, refs = converged(log=log)
         eff = efficiency(refs, log=log)
@@ -308,20 +359,26 @@ def run(*, quick: bool, log=print) -> dict:
         pair = large_pair(log=log)
         disk = sun_disk(log=log)
         lobe = sun_lobe(log=log)
+        variety = scene_variety(log=log)
     return {"converged_agreement": conv, "efficiency": eff, "multiple_scattering": ms, "large_pair": pair,
-            "sun_disk": disk, "sun_lobe": lobe, **extra}
+            "sun_disk": disk, "sun_lobe": lobe, "scene_variety": variety, **extra}
 
 
 if __name__ == "__main__":  # pragma: no cover
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m benchmarks.bench_transport",
-                                 description="full-transport benchmarks; --sun-disk runs part 5 alone, --sun-lobe part 6")
+                                 description="full-transport benchmarks; --sun-disk runs part 5 alone, --sun-lobe part 6, "
+                                             "--scene-variety part 7")
     ap.add_argument("--sun-disk", action="store_true", help="only part 5 (sun disk + MIS against the point sun)")
     ap.add_argument("--sun-lobe", action="store_true", help="only part 6 (render.sun_lobe at 0 and at its default)")
+    ap.add_argument("--scene-variety", action="store_true", help="only part 7 (random sun, water and depth "
+                                                                   "against one fixed scene)")
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args()
-    if a.sun_lobe:
+    if a.scene_variety:
+        scene_variety(**(dict(samples=3, width=48, height=27, spp=4) if a.quick else {}))
+    elif a.sun_lobe:
         sun_lobe(**(dict(width=80, height=45, spp=16) if a.quick else {}))
     elif a.sun_disk:
         sun_disk(**(dict(width=24, height=16, ref_spp=256, spp=8, repeats=2) if a.quick else {}))

@@ -60,6 +60,45 @@ def test_quadrature_matches_the_fine_grid_on_other_paths_and_products(water):
     assert worst_uniform > 1e-2, worst_uniform
 
 
+@pytest.mark.parametrize("water", ["I", "3C"])
+def test_the_incremental_node_search_places_the_nodes_a_full_recount_places(water):
+    """quadrature.build re-scores only the interval it splits; a search that recomputes every
+    interpolant and every indicator from scratch at each step (written here from the module
+    docstring's rule) must place the same nodes, in the same order of splits, to the same
+    error. Few nodes keep it quick."""
+    from colorshift.sim.render import quadrature as Q
+
+    r = _thesis(water)
+    illum = r.illumination
+    sources = np.array([illum.sun_underwater_irradiance_w_m2_nm, illum.sky_radiance_w_m2_sr_nm])
+    W = (sources[:, None, :] * r.responses.weights.reshape(-1, len(GRID_NM))[None]).reshape(-1, len(GRID_NM))
+    used = np.flatnonzero(np.any(W != 0, axis=0))
+    band = slice(used[0], used[-1] + 1)
+    Wb, c = W[:, band], r.water.attenuation_per_m[band]
+    spectra = Q._test_spectra(r.water.scattering_per_m[band], r.reflectance[:, band])
+    p_max = min(6.9 / float(np.min(c[np.any(Wb > 0, axis=0)])), Q.MAX_PATH_M)
+    paths = np.linspace(0.0, p_max, Q.PATH_SAMPLES)
+    f = spectra[:, None, :] * np.exp(-np.outer(paths, c))[None]
+    exact = np.einsum("kl,spl->ksp", Wb, f)
+    counted = exact >= Q.FLOOR * exact[..., :1]
+    n_band = Wb.shape[1]
+    nodes = sorted(set(np.round(np.linspace(0, n_band - 1, Q.START_NODES)).astype(int).tolist()))
+    max_nodes = 24
+    while True:
+        diff = f[..., nodes] @ Q.hat_matrix(np.array(nodes), n_band).T - f
+        rel = np.where(counted, np.abs(np.einsum("kl,spl->ksp", Wb, diff)) / np.maximum(exact, 1e-300), 0.0)
+        worst = float(rel.max())
+        if worst <= Q.TOLERANCE or len(nodes) >= max_nodes:
+            break
+        inv = np.where(counted, 1.0 / np.maximum(exact, 1e-300), 0.0)
+        local = np.max([(np.abs(diff) * inv[k][..., None]).max(axis=(0, 1)) * Wb[k] for k in range(len(Wb))], axis=0)
+        _, a, b = max((local[a:b + 1].sum(), a, b) for a, b in zip(nodes[:-1], nodes[1:]) if b - a > 1)
+        nodes = sorted(set(nodes + [(a + b) // 2]))
+    q = Q.for_scene(r, max_nodes=max_nodes)
+    assert q.index.tolist() == [used[0] + i for i in nodes]
+    assert q.max_relative_error == pytest.approx(worst, rel=1e-9)
+
+
 def test_full_transport_matches_the_analytic_model_without_scattering():
     resolved = resolve(_spec())
     results = _renders(resolved, "full-transport", 6, 8)

@@ -11,7 +11,8 @@ with the Monte-Carlo noise removed, from a second render with the next seed, fit
 ``alpha_fit_hi_cpp`` cycles/pixel, where the scene's power still exceeds the noise's, and
 ``alpha_direct`` of the noise-free analytic-integrator image of the same scene: direct light on the
 same meshes and materials, no shadows or scattered light, imaged at ``DIRECT_SUPERSAMPLE`` times the
-resolution and averaged back, so that its pixels integrate their footprint as the render's box
+resolution (``direct_supersample`` in the row; fewer where that would exceed ``DIRECT_MAX_RAYS``
+rays) and averaged back, so that its pixels integrate their footprint as the render's box
 filter does; ``alpha_direct_centre``: the same image with one ray per pixel centre, which keeps
 the power near Nyquist that a pixel's footprint removes and reads 0.09-0.11 flatter on the
 families, 2026-12-24). The thesis case as
@@ -23,6 +24,7 @@ unless ``--keep-renders`` is off (the default removes them).
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import time
 from pathlib import Path
@@ -59,13 +61,24 @@ def gallery_scenes() -> list[tuple[str, Path]]:
 
 
 #: The analytic image behind ``alpha_direct`` is rendered at this many times the gallery's width and
-#: height and averaged back (:func:`colorshift.validation.image_stats.pixel_means`): 16 rays per pixel.
+#: height and averaged back (:func:`colorshift.validation.image_stats.pixel_means`): 16 rays per pixel...
 DIRECT_SUPERSAMPLE = 4
+#: ... or fewer, so that the supersampled image has at most this many rays (the analytic image holds
+#: its ground truth per ray: an 8192 x 8192 gallery at 4 x 4 would be 10^9 of them).
+DIRECT_MAX_RAYS = 16_000_000
 
 
-def direct_alphas(scene: Path, sets, *, width: int, height: int, factor: int = DIRECT_SUPERSAMPLE):
+def direct_supersample(width: int, height: int) -> int:
+    """The factor :func:`direct_alphas` uses at width x height (DIRECT_SUPERSAMPLE, or less)."""
+    fits = int(math.isqrt(DIRECT_MAX_RAYS // (width * height)))
+    return max(1, min(DIRECT_SUPERSAMPLE, fits))
+
+
+def direct_alphas(scene: Path, sets, *, width: int, height: int, factor: int | None = None):
     """(alpha of the analytic image with pixel footprints, alpha with one ray per pixel centre)
-    for ``scene`` with the overrides ``sets`` at width x height (module docstring)."""
+    for ``scene`` with the overrides ``sets`` at width x height (module docstring); ``factor``:
+    rays per pixel and axis, :func:`direct_supersample` by default."""
+    factor = direct_supersample(width, height) if factor is None else int(factor)
     from colorshift.sim.render.render import render as run
     from colorshift.sim.scene.resolve import resolve
     from colorshift.sim.scene.spec import load_scene
@@ -119,7 +132,8 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
             "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(corrected.alpha, 3),
             "alpha_fit_hi_cpp": round(corrected.f_hi_cpp, 3), "alpha_raw": round(alpha_raw, 3),
-            "alpha_direct": round(alpha_direct, 3), "alpha_direct_centre": round(alpha_centre, 3)}
+            "alpha_direct": round(alpha_direct, 3), "alpha_direct_centre": round(alpha_centre, 3),
+            "direct_supersample": direct_supersample(width, height)}
 
 
 def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
@@ -140,7 +154,8 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
     echo(f"{'scene':<26} {'alpha':>6} {'fit to':>7} {'raw':>6} {'direct':>7} {'centre':>7} {'render_s':>9}   "
          "(alpha: noise-corrected, two seeds, fitted up to 'fit to' cycles/pixel where the scene's power "
          "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene, "
-         f"{DIRECT_SUPERSAMPLE} x {DIRECT_SUPERSAMPLE} rays per pixel averaged; centre: one ray per pixel centre)")
+         f"{direct_supersample(width, height)} x {direct_supersample(width, height)} rays per pixel averaged; "
+         "centre: one ray per pixel centre)")
     for name, path in scenes:
         row = render_one(name, path, out, width=width, height=height, spp=spp)
         rows.append(row)

@@ -29,3 +29,12 @@ def test_a_tiny_gallery(tmp_path):
     assert (tmp_path / "snell-window-filtered.png").stat().st_size > 0
     assert json.loads((tmp_path / "gallery.json").read_text()) == rows
     assert not (tmp_path / "renders").exists()
+    assert rows[0]["direct_supersample"] == gallery.DIRECT_SUPERSAMPLE
+
+
+def test_the_direct_image_is_supersampled_within_a_ray_budget():
+    assert gallery.direct_supersample(480, 270) == gallery.DIRECT_SUPERSAMPLE
+    for w, h in [(1920, 1080), (4096, 2160), (8192, 8192)]:
+        k = gallery.direct_supersample(w, h)
+        assert k >= 1 and (k == 1 or w * h * k * k <= gallery.DIRECT_MAX_RAYS)
+    assert gallery.direct_supersample(8192, 8192) == 1

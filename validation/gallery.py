@@ -74,22 +74,26 @@ def direct_supersample(width: int, height: int) -> int:
     return max(1, min(DIRECT_SUPERSAMPLE, fits))
 
 
-def direct_alphas(scene: Path, sets, *, width: int, height: int, factor: int | None = None):
+def direct_alphas(scene: Path, sets, resolved, *, factor: int | None = None):
     """(alpha of the analytic image with pixel footprints, alpha with one ray per pixel centre)
-    for ``scene`` with the overrides ``sets`` at width x height (module docstring); ``factor``:
-    rays per pixel and axis, :func:`direct_supersample` by default."""
-    factor = direct_supersample(width, height) if factor is None else int(factor)
+    for ``scene`` with the overrides ``sets``, already resolved as ``resolved`` at the gallery's
+    size (module docstring); ``factor``: rays per pixel and axis, :func:`direct_supersample` by
+    default."""
     from colorshift.sim.render.render import render as run
     from colorshift.sim.scene.resolve import resolve
     from colorshift.sim.scene.spec import load_scene
     from colorshift.validation import image_stats
 
-    def analytic(k):
-        spec = load_scene(scene, [*sets, f"camera.width={width * k}", f"camera.height={height * k}"])
-        return run(resolve(spec), integrator="analytic", progress=False).linear["none"]
-
-    footprint = image_stats.pixel_means(analytic(factor), factor)
-    return image_stats.spectral_slope(footprint), image_stats.spectral_slope(analytic(1))
+    width, height = resolved.spec["camera"]["width"], resolved.spec["camera"]["height"]
+    factor = direct_supersample(width, height) if factor is None else int(factor)
+    centre = run(resolved, integrator="analytic", progress=False).linear["none"]
+    if factor == 1:
+        footprint = centre
+    else:
+        fine = resolve(load_scene(scene, [*sets, f"camera.width={width * factor}",
+                                          f"camera.height={height * factor}"]))
+        footprint = image_stats.pixel_means(run(fine, integrator="analytic", progress=False).linear["none"], factor)
+    return image_stats.spectral_slope(footprint), image_stats.spectral_slope(centre)
 
 
 def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, spp: int,
@@ -123,7 +127,7 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     corrected = image_stats.noise_corrected_spectrum(a, b)
     # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
     # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
-    alpha_direct, alpha_centre = direct_alphas(scene, sets, width=width, height=height)
+    alpha_direct, alpha_centre = direct_alphas(scene, sets, resolved)
     rel = scene.resolve()
     try:
         rel = rel.relative_to(ROOT)
@@ -151,11 +155,11 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
         scenes = [(n, p) for n, p in scenes if n in only]
     out.mkdir(parents=True, exist_ok=True)
     rows = []
+    k = direct_supersample(width, height)
     echo(f"{'scene':<26} {'alpha':>6} {'fit to':>7} {'raw':>6} {'direct':>7} {'centre':>7} {'render_s':>9}   "
          "(alpha: noise-corrected, two seeds, fitted up to 'fit to' cycles/pixel where the scene's power "
          "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene, "
-         f"{direct_supersample(width, height)} x {direct_supersample(width, height)} rays per pixel averaged; "
-         "centre: one ray per pixel centre)")
+         f"{k} x {k} rays per pixel averaged; centre: one ray per pixel centre)")
     for name, path in scenes:
         row = render_one(name, path, out, width=width, height=height, spp=spp)
         rows.append(row)

@@ -11,7 +11,8 @@ from colorshift.sim.scene.shapes import SCHEMAS as SHAPE_SCHEMAS
 from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Key
 
 REEF_NOTE = ("A reef generator (`sim/scene/shapes/`): deterministic by `seed`, at most `max_faces` triangles, "
-             "a closed (watertight) mesh" + " (`colonies`: one per colony) unless it is `ripples` (an open height "
+             "a closed (watertight) mesh" + " (`colonies`: one per colony; `nursery-tree`: one per pipe, line and "
+             "fragment, each with its own material) unless it is `ripples` (an open height "
              "field); solids grow along +z from `base_m` unless tilted.")
 
 SHIPPED = [
@@ -30,7 +31,8 @@ SHIPPED = [
      "rubble and rippled sand."),
     ("families/sloping-reef.toml", "Scene family: corals, table coral, rocks and rubble on a 15 deg sand slope."),
     ("families/sand-rocks.toml", "Scene family: rippled sand with fractal rocks and rubble."),
-    ("families/open-water.toml", "Scene family: ColorChecker, coral head, branching coral and rock in mid-water."),
+    ("families/open-water.toml", "Scene family: ColorChecker, coral head, branching coral and rock in mid-water, "
+     "before two coral nursery trees."),
 ]
 
 

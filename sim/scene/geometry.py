@@ -202,11 +202,13 @@ def user_mesh(obj: dict, camera: dict, rng, *, base_dir: str = ".") -> list[Part
 
 
 def reef(obj: dict, camera: dict, rng, *, surface=None) -> list[Part]:
-    """A kind of :mod:`colorshift.sim.scene.shapes` (reef corals, rock, rubble, ripples, colonies);
-    a colony field is one part per colony, so that ``mix_pattern = "whole"`` colours each alike."""
+    """A kind of :mod:`colorshift.sim.scene.shapes` (reef corals, rock, rubble, ripples, colonies,
+    nursery trees); a colony field is one part per colony, so that ``mix_pattern = "whole"``
+    colours each alike, and a nursery tree one per piece, each with its own material."""
     from colorshift.sim.scene.shapes import build_pieces
 
-    return [Part(piece, obj["material"]) for piece in build_pieces(obj, rng, surface=surface)]
+    return [Part(piece, obj["material"] if material is None else material)
+            for piece, material in build_pieces(obj, rng, surface=surface)]
 
 
 BUILDERS = {"wall": wall, "coral": coral, "rock": rock, "sphere": sphere, "sand": sand, "line": line,

@@ -25,6 +25,8 @@ EXAMPLES = {
     "rubble": {"center_m": [0.0, 2.0], "depth_m": 5.0, "count": 12, "max_faces": 4000},
     "ripples": {"depth_m": 5.5, "size_m": [2.0, 2.0], "center_m": [0.0, 1.5], "max_faces": 20000},
     "colonies": {"base_m": [0.0, 2.0, 5.3], "area_m": [0.6, 0.6], "count": 4, "max_faces": 6000},
+    "nursery-tree": {"base_m": [0.6, 2.5, 5.6], "height_m": 1.0, "arms": 1, "fragments_per_arm": 2,
+                     "arm_length_m": 0.6, "max_faces": 7200},
 }
 SOLIDS = [k for k in SCHEMAS if k != "ripples"]
 
@@ -36,7 +38,7 @@ def _obj(kind, **extra):
 
 def _mesh(kind, **extra):
     parts = geometry.build(_obj(kind, **extra), CAMERA)
-    assert len(parts) == 1 or kind == "colonies"             # a colony field is a part per colony
+    assert len(parts) == 1 or kind in ("colonies", "nursery-tree")   # a part per colony, or per piece
     return merge([p.mesh for p in parts])
 
 
@@ -83,7 +85,7 @@ def test_face_count_is_bounded_by_max_faces(kind):
 
 @pytest.mark.parametrize("kind, match", [("plate-coral", "too small"), ("branching-coral", "too small"),
                                          ("rubble", "too small"), ("ripples", "quarter wavelength"),
-                                         ("colonies", "too small for count")])
+                                         ("colonies", "too small for count"), ("nursery-tree", "too small")])
 def test_a_budget_too_small_is_refused_in_one_line(kind, match):
     with pytest.raises(InputError, match=match):
         _mesh(kind, max_faces=20)
@@ -272,3 +274,43 @@ def test_mix_pattern_whole_gives_each_part_one_material_drawn_with_the_fractions
         picks.append(idx[0])
     share = np.mean(np.asarray(picks) == 0)
     assert abs(share - 0.25) < 4 * np.sqrt(0.25 * 0.75 / 400)
+
+
+# ---- coral nursery trees (kind = "nursery-tree") --------------------------------------------------
+
+def test_a_nursery_tree_is_a_trunk_arms_lines_and_fragments_each_of_its_own_material():
+    obj = _obj("nursery-tree", arms=3, fragments_per_arm=4, max_faces=40000, material="plastic-pipe-blue",
+               fragment_materials=["coral-pavona", "coral-montipora"], line_material="webbing-yellow", seed=9)
+    parts = geometry.build(obj, CAMERA)
+    materials = [p.material for p in parts]
+    assert materials.count("plastic-pipe-blue") == 1 + 3                 # the trunk and its arms
+    assert materials.count("webbing-yellow") == 3 * 4                    # a line per fragment
+    fragments = [p for p in parts if p.material in ("coral-pavona", "coral-montipora")]
+    assert len(fragments) == 3 * 4 and {p.material for p in fragments} == {"coral-pavona", "coral-montipora"}
+    assert all(p.mesh.is_watertight and p.mesh.volume > 0 for p in parts)
+    # The trunk stands on base_m (depth 5.6) and rises height_m (its cap a radius beyond); the lowest
+    # point is at most the longest line and the tallest fragment below the lowest arm (15 % up); a
+    # branching coral's height_m is approximate: its branches reach at most 1.41 of it (0.7 per level).
+    lo, hi = merge([p.mesh for p in parts]).bounds
+    assert hi[2] == pytest.approx(-5.6 + 1.0 + 0.025)
+    assert lo[2] >= -5.6 + 0.15 - 0.16 - 1.45 * 0.3
+    for f in fragments:
+        assert f.mesh.bounds[1][2] < -5.6 + 0.9 * 1.0                     # hung below the top arm
+    # material_mix (fouling) replaces the pipes' material only, never a fragment's or a line's.
+    from colorshift.sim.scene.resolve import _textured
+    mixed = _textured(parts, {**obj, "material_mix": {"turf": 0.5, "limestone": 0.5}, "mix_pattern": "noise",
+                              "patch_m": 0.05}, "", where="objects.0")
+    names = {p.material for p in mixed}
+    assert {"turf", "limestone"} <= names and "plastic-pipe-blue" not in names
+    assert {"webbing-yellow", "coral-pavona", "coral-montipora"} <= names
+
+
+@pytest.mark.parametrize("key, value, match", [
+    ("fragment_materials", [], "at least one material"),
+    ("line_length_range_m", [0.2, 0.1], "shortest, longest"),
+    ("fragment_height_range_m", [0.0, 0.1], "smallest"),
+])
+def test_a_nursery_tree_refuses_bad_keys_in_one_line(key, value, match):
+    with pytest.raises(InputError, match=match) as err:
+        _mesh("nursery-tree", **{key: value})
+    assert "\n" not in str(err.value)

@@ -12,6 +12,8 @@ rubble              many small fractal rocks scattered without overlap (:mod:`.t
 ripples             sand ripples on fractal relief, a height field (:mod:`.terrain`)
 colonies            a field of small massive, encrusting and plate colonies, log-normal sizes,
                     optionally set down on an earlier object's surface (:mod:`.colonies`)
+nursery-tree        a mid-water coral nursery: a pipe trunk and arms with branching coral
+                    fragments hung on lines, each piece its own material (:mod:`.nursery`)
 =================== ==========================================================================
 
 Every kind is deterministic by ``seed`` (the same seed gives the same vertices, bit for bit), its
@@ -25,7 +27,7 @@ from __future__ import annotations
 
 from colorshift.limits import POINT_DEPTH_M
 from colorshift.sim.scene.keys import REQUIRED, Key
-from colorshift.sim.scene.shapes import colonies, coral, terrain
+from colorshift.sim.scene.shapes import colonies, coral, nursery, terrain
 from colorshift.sim.scene.shapes.base import place
 
 MAX_FACES = 4_000_000
@@ -130,6 +132,26 @@ SCHEMAS: dict[str, dict[str, Key]] = {
                   "plane of base_m."),
         "max_faces": _faces(100000),
     },
+    "nursery-tree": {
+        **_PLACED,
+        "height_m": Key("float", 3.0, "Length of the trunk from its foot (base_m) upwards, m.", 0.2, 30.0),
+        "trunk_radius_m": Key("float", 0.025, "Radius of the trunk pipe, m.", 0.002, 0.5),
+        "arms": Key("int", 5, "Number of arms (levels), evenly spaced from 15 % to 90 % of the trunk's height.",
+                    1, 20),
+        "arm_length_m": Key("float", 1.6, "Length of an arm, end to end through the trunk, m.", 0.05, 20.0),
+        "arm_radius_m": Key("float", 0.012, "Radius of an arm's pipe, m.", 0.001, 0.5),
+        "fragments_per_arm": Key("int", 10, "Coral fragments hung from each arm, evenly spaced.", 1, 100),
+        "fragment_height_range_m": Key("vec2", [0.15, 0.3], "Smallest and largest fragment height, m (uniform)."),
+        "fragment_materials": Key("list", ["coral-acropora-pulchra", "coral-acropora-muricata",
+                                           "coral-acropora-dark"],
+                                  "Materials the fragments take, one each, drawn uniformly (names as for "
+                                  "material)."),
+        "line_length_range_m": Key("vec2", [0.08, 0.16], "Shortest and longest line from an arm to its fragment, "
+                                   "m (uniform)."),
+        "line_radius_m": Key("float", 0.0015, "Radius of the lines, m.", 0.0002, 0.05),
+        "line_material": Key("str", "webbing-olive", "Material of the lines (a name as for material)."),
+        "max_faces": _faces(400000),
+    },
 }
 
 _GENERATORS = {"massive-coral": coral.massive, "branching-coral": coral.branching, "plate-coral": coral.plate,
@@ -143,20 +165,25 @@ def build_local(kind: str, obj: dict, rng):
 
 
 def build_pieces(obj: dict, rng, *, surface=None) -> list:
-    """The world-frame meshes of one checked object of a kind in :data:`SCHEMAS`: one per colony
-    for ``colonies`` (``surface``: with ``on``, the vertices of the object it names), else one."""
-    if obj["kind"] != "colonies":
-        return [build_mesh(obj, rng)]
-    pieces = colonies.colonies(obj, rng, surface=surface)
-    faces = sum(len(p.faces) for p in pieces)
+    """The world-frame meshes of one checked object of a kind in :data:`SCHEMAS`, each with its
+    material (None: the object's ``material``): one per colony for ``colonies`` (``surface``: with
+    ``on``, the vertices of the object it names), one per pipe, line and fragment for
+    ``nursery-tree``, else one."""
+    if obj["kind"] == "colonies":
+        pieces = [(p, None) for p in colonies.colonies(obj, rng, surface=surface)]
+    elif obj["kind"] == "nursery-tree":
+        pieces = nursery.nursery_tree(obj, rng)
+    else:
+        return [(build_mesh(obj, rng), None)]
+    faces = sum(len(p.faces) for p, _ in pieces)
     if faces > obj["max_faces"]:   # a generator bug, not bad input
-        raise AssertionError(f"colonies: {faces} faces exceed max_faces = {obj['max_faces']}")
+        raise AssertionError(f"{obj['kind']}: {faces} faces exceed max_faces = {obj['max_faces']}")
     return pieces
 
 
 def build_mesh(obj: dict, rng):
     """The world-frame mesh of one checked object of a kind in :data:`SCHEMAS` other than
-    ``colonies`` (whose pieces :func:`build_pieces` builds)."""
+    ``colonies`` and ``nursery-tree`` (whose pieces :func:`build_pieces` builds)."""
     from colorshift.errors import InputError
 
     kind = obj["kind"]

@@ -19,7 +19,8 @@
    (full-transport with max_depth = 2) and (b) ``beer-lambert`` (single scattering and one
    interreflection), 1 - mean(short) / mean(full) over the whole frame.
 4. **A large pair with ground truth** (1920 x 1080 at 16 spp in the full run), full-transport
-   against beer-lambert in the same run (goal: at most 1.5 x).
+   against beer-lambert in the same run, the two integrators' renders alternated and the ratio
+   taken per pair (goal: at most 1.5 x).
 5. **The sun's disk with multiple importance sampling** against the point sun (next-event
    estimation only), full-transport in both: 1/(MSE t) ratio in 3C and I, MSE against the disk
    render's own converged reference (its variance subtracted), and the frame means of both
@@ -223,23 +224,36 @@ def multiple_scattering(*, waters=("I", "III", "3C"), width=40, height=24, spp=2
 
 
 def large_pair(*, width=1920, height=1080, spp=16, repeats=1, log=print):
+    """Part 4: each integrator's time for a pair with ground truth and the ISP, the two
+    alternated (beer-lambert, full-transport, beer-lambert, ...) so that the machine's speed,
+    which drifts by tens of per cent over minutes on a shared host, moves both alike; the ratio
+    is the median of the ``repeats`` pairs' own ratios, beside the ratio of the medians."""
     from colorshift.sim.render.output import process
     from colorshift.sim.render.render import render
 
     r = resolved_thesis(width, height)
+    integrators = ("beer-lambert", "full-transport")
     out = {"width": width, "height": height, "spp": spp}
-    for integ in ("beer-lambert", "full-transport"):
+    for integ in integrators:
         render(r, integrator=integ, spp=1, progress=False)   # compile once
-        times = []
-        for k in range(repeats):
+    times = {integ: [] for integ in integrators}
+    for k in range(repeats):
+        for integ in integrators:
             t0 = time.perf_counter()
             res = render(r, integrator=integ, spp=spp, seed=k, progress=False)
             process(res)
-            times.append(time.perf_counter() - t0)
-        out[integ] = float(statistics.median(times))
-        log(f"  {width}x{height} at {spp} spp with ground truth, {integ}: {out[integ]:.1f} s")
-    out["ratio_full_transport_over_beer_lambert"] = out["full-transport"] / out["beer-lambert"]
-    log(f"  ratio full-transport / beer-lambert: {out['ratio_full_transport_over_beer_lambert']:.2f} (goal <= 1.5)")
+            times[integ].append(time.perf_counter() - t0)
+        log(f"  {width}x{height} at {spp} spp with ground truth, pair {k + 1}/{repeats}: beer-lambert "
+            f"{times['beer-lambert'][-1]:.1f} s, full-transport {times['full-transport'][-1]:.1f} s")
+    for integ in integrators:
+        out[integ] = float(statistics.median(times[integ]))
+    out["pair_ratios"] = [f / b for b, f in zip(times["beer-lambert"], times["full-transport"])]
+    out["ratio_full_transport_over_beer_lambert"] = float(statistics.median(out["pair_ratios"]))
+    log(f"  medians: beer-lambert {out['beer-lambert']:.1f} s, full-transport {out['full-transport']:.1f} s "
+        f"(ratio of medians {out['full-transport'] / out['beer-lambert']:.2f})")
+    log(f"  ratio full-transport / beer-lambert, median of {repeats} alternated pairs: "
+        f"{out['ratio_full_transport_over_beer_lambert']:.2f} (goal <= 1.5; pairs "
+        + ", ".join(f"{x:.2f}" for x in out["pair_ratios"]) + ")")
     return out
 
 
@@ -356,7 +370,7 @@ def run(*, quick: bool, log=print) -> dict:
         eff = efficiency(refs, log=log)
         extra["efficiency_160x90"] = efficiency_at_size(log=log)
         ms = multiple_scattering(log=log)
-        pair = large_pair(log=log)
+        pair = large_pair(repeats=3, log=log)
         disk = sun_disk(log=log)
         lobe = sun_lobe(log=log)
         variety = scene_variety(log=log)

@@ -5,8 +5,12 @@ Reef restoration grows coral fragments in mid-water nurseries before planting th
 horizontal arms at several levels, and fragments of branching coral (Acropora) hang from the arms
 on monofilament lines (K. Nedimyer, K. Gaines and S. Roach, 'Coral Tree Nursery: an innovative
 approach to growing corals in an ocean-based field nursery', AACL Bioflux 4(4), 442-446 (2011);
-no DOI). It is the object a diver meets in open water with nothing behind it: thin structure at
-every scale from the trunk to the lines, over the blue.
+no DOI). Trees, and the biofouling that gathers on them between cleanings, are compared with
+other nursery structures by P. Maneval, C. A. Jacoby, H. E. Harris et al., 'Genotype,
+nursery design, and depth influence the growth of Acropora cervicornis fragments', Front. Mar.
+Sci. 8, 670474 (2021), DOI 10.3389/fmars.2021.670474. It is the object a diver meets in open
+water with nothing behind it: thin structure at every scale from the trunk to the lines, over
+the blue.
 
 :func:`nursery_tree` builds one, growing along +z from ``base_m`` (placed like every solid by
 ``base_m``, ``tilt_deg``, ``yaw_deg``):

@@ -22,7 +22,7 @@ the blue.
   ``line_length_range_m`` long (uniform), with a **fragment** of branching coral
   (:func:`colorshift.sim.scene.shapes.coral.branching`, 4 levels) hanging from its end, growing
   downwards within 30 degrees of the vertical, its height drawn uniformly from
-  ``fragment_height_range_m`` and its trunk radius a twentieth of that.
+  ``fragment_height_range_m`` and its trunk radius a thirtieth of that (branches about 1 cm across).
 
 The proportions are scene choices, not measured data. The trunk and arms take the object's
 ``material`` (and ``material_mix``: fouling on the pipes), the lines ``line_material``, and each

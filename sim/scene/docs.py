@@ -12,7 +12,8 @@ from colorshift.sim.scene.spec import _OBJECT_COMMON, OBJECT_SCHEMAS, SCHEMA, Ke
 
 REEF_NOTE = ("A reef generator (`sim/scene/shapes/`): deterministic by `seed`, at most `max_faces` triangles, "
              "a closed (watertight) mesh" + " (`colonies`: one per colony; `nursery-tree`: one per pipe, line and "
-             "fragment, each with its own material) unless it is `ripples` (an open height "
+             "fragment, the pipes of `material` and `material_mix`, the lines of `line_material`, the fragments "
+             "of `fragment_materials`) unless it is `ripples` (an open height "
              "field); solids grow along +z from `base_m` unless tilted.")
 
 SHIPPED = [

@@ -1,11 +1,12 @@
 """The README's gallery: one render per scene family (unfiltered and filtered) plus the
-looking-up scene, as small PNGs, with the power-spectrum slope alpha of each.
+looking-up scene and the thesis case 5 in clear and in turbid water (veiling light), as small
+PNGs, with the power-spectrum slope alpha of each.
 
 ``colorshift gallery --out docs/gallery`` (or ``python -m colorshift.validation.gallery``)
 renders every scene of :func:`gallery_scenes` at ``--width`` x ``--height`` (default 480 x 270)
 and ``--spp`` (default 32) with PNG output, copies ``unfiltered.png`` and ``filtered.png`` to
 ``OUT/<name>-unfiltered.png`` / ``OUT/<name>-filtered.png``, and writes ``OUT/gallery.json``
-(scene, size, spp, render seconds, and the power-spectrum slope of the linear unfiltered image
+(scene, the keys it sets on it, size, spp, render seconds, and the power-spectrum slope of the linear unfiltered image
 from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it is, ``alpha``
 with the Monte-Carlo noise removed, from a second render with the next seed, fitted up to
 ``alpha_fit_hi_cpp`` cycles/pixel, where the scene's power still exceeds the noise's, and
@@ -15,7 +16,8 @@ resolution (``direct_supersample`` in the row; fewer where that would exceed ``D
 rays) and averaged back, so that its pixels integrate their footprint as the render's box
 filter does; ``alpha_direct_centre``: the same image with one ray per pixel centre, which keeps
 the power near Nyquist that a pixel's footprint removes and reads 0.09-0.11 flatter on the
-families, 2026-12-24). The thesis case as
+families, 2026-12-24). A slope that cannot be fitted (a flat image, or one below its noise in
+every ring) is null in gallery.json and "n/a" in the printout. The thesis case as
 it was before the reef rebuild (``benchmarks/scenes/``, source checkout) is rendered beside the
 others. The renders themselves go to ``OUT/renders/<name>``
 unless ``--keep-renders`` is off (the default removes them).
@@ -40,9 +42,15 @@ ROOT = SCENES_DIR.parent
 #: ``scenes/families/*.toml`` are added after these.
 FIXED = (
     ("thesis-case-1", "thesis/depth-8.3m_range-2.0m.toml"),
+    ("thesis-case-5", "thesis/depth-5.0m_range-8.3m.toml"),
+    ("thesis-case-5-jerlov-III", "thesis/depth-5.0m_range-8.3m.toml"),
     ("sandy-bottom", "sandy-bottom.toml"),
     ("snell-window", "snell-window.toml"),
 )
+#: Scene keys a gallery image sets on its file (``--set`` syntax): the thesis case 5 (8.3 m away)
+#: again in turbid oceanic water (Jerlov III), where the veiling light (light scattered into the camera ray)
+#: hides the wall that stands out in Jerlov I.
+OVERRIDES = {"thesis-case-5-jerlov-III": ('water.type="III"',)}
 
 
 #: Today's thesis scene before the reef rebuild (source checkout only): printed beside the others.
@@ -93,7 +101,7 @@ def direct_alphas(scene: Path, sets, resolved, *, factor: int | None = None):
         fine = resolve(load_scene(scene, [*sets, f"camera.width={width * factor}",
                                           f"camera.height={height * factor}"]))
         footprint = image_stats.pixel_means(run(fine, integrator="analytic", progress=False).linear["none"], factor)
-    return image_stats.spectral_slope(footprint), image_stats.spectral_slope(centre)
+    return _or_none(image_stats.spectral_slope, footprint), _or_none(image_stats.spectral_slope, centre)
 
 
 def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, spp: int,
@@ -123,8 +131,8 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
     for kind in ("unfiltered", "filtered"):
         atomic_write_bytes(out / f"{name}-{kind}.png", (rdir / f"{kind}.png").read_bytes())
     a, b = result.linear["none"], other.linear["none"]
-    alpha_raw = image_stats.spectral_slope(a)
-    corrected = image_stats.noise_corrected_spectrum(a, b)
+    alpha_raw = _or_none(image_stats.spectral_slope, a)
+    corrected = _or_none(image_stats.noise_corrected_spectrum, a, b)
     # The same meshes and materials through the noise-free analytic integrator (direct sun and sky,
     # no shadows or scattered light): the geometry's and texture's own slope, with no noise to remove.
     alpha_direct, alpha_centre = direct_alphas(scene, sets, resolved)
@@ -133,11 +141,29 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
         rel = rel.relative_to(ROOT)
     except ValueError:
         pass
-    return {"name": name, "scene": str(rel), "width": width, "height": height, "spp": spp,
-            "integrator": result.integrator, "render_s": round(seconds, 1), "alpha": round(corrected.alpha, 3),
-            "alpha_fit_hi_cpp": round(corrected.f_hi_cpp, 3), "alpha_raw": round(alpha_raw, 3),
-            "alpha_direct": round(alpha_direct, 3), "alpha_direct_centre": round(alpha_centre, 3),
+    return {"name": name, "scene": str(rel), "overrides": list(overrides), "width": width, "height": height, "spp": spp,
+            "integrator": result.integrator, "render_s": round(seconds, 1),
+            "alpha": _rounded(corrected and corrected.alpha),
+            "alpha_fit_hi_cpp": _rounded(corrected and corrected.f_hi_cpp), "alpha_raw": _rounded(alpha_raw),
+            "alpha_direct": _rounded(alpha_direct), "alpha_direct_centre": _rounded(alpha_centre),
             "direct_supersample": direct_supersample(width, height)}
+
+
+def _or_none(fit, *images):
+    """A slope fit, or None where the image has no power to fit one (a flat image, or one whose
+    every ring is below the noise: image_stats refuses it)."""
+    try:
+        return fit(*images)
+    except InputError:
+        return None
+
+
+def _rounded(x):
+    return None if x is None else round(x, 3)
+
+
+def _shown(x, width: int, digits: int = 2) -> str:
+    return f"{'n/a':>{width}}" if x is None else f"{x:>{width}.{digits}f}"
 
 
 def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, only=(), keep_renders=False,
@@ -161,10 +187,11 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
          "exceeds the noise's; raw: one render; direct: the noise-free analytic image of the same scene, "
          f"{k} x {k} rays per pixel averaged; centre: one ray per pixel centre)")
     for name, path in scenes:
-        row = render_one(name, path, out, width=width, height=height, spp=spp)
+        row = render_one(name, path, out, width=width, height=height, spp=spp, overrides=OVERRIDES.get(name, ()))
         rows.append(row)
-        echo(f"{name:<26} {row['alpha']:>6.2f} {row['alpha_fit_hi_cpp']:>7.3f} {row['alpha_raw']:>6.2f} "
-             f"{row['alpha_direct']:>7.2f} {row['alpha_direct_centre']:>7.2f} {row['render_s']:>9.1f}")
+        echo(f"{name:<26} {_shown(row['alpha'], 6)} {_shown(row['alpha_fit_hi_cpp'], 7, 3)} "
+             f"{_shown(row['alpha_raw'], 6)} {_shown(row['alpha_direct'], 7)} {_shown(row['alpha_direct_centre'], 7)} "
+             f"{row['render_s']:>9.1f}")
     if not keep_renders:
         shutil.rmtree(out / "renders", ignore_errors=True)
     from colorshift.files import atomic_write_text
@@ -172,7 +199,9 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
     old = []
     index = out / "gallery.json"
     if index.exists() and only:
-        old = [r for r in json.loads(index.read_text()) if r["name"] not in only]
+        # Rows of images no longer in the gallery (a renamed entry) are dropped with the rest.
+        current = {n for n, _ in gallery_scenes()}
+        old = [r for r in json.loads(index.read_text()) if r["name"] not in only and r["name"] in current]
     order = {n: i for i, (n, _) in enumerate(gallery_scenes())}
     merged = sorted(old + rows, key=lambda r: order.get(r["name"], len(order)))
     atomic_write_text(index, json.dumps(merged, indent=2) + "\n")

@@ -16,8 +16,9 @@ import click
 @click.option("--keep-renders", is_flag=True, help="Keep the full renders (EXR, ground truth) under OUT/renders.")
 def gallery(out_dir, width, height, spp, only, keep_renders):
     """Render one image per scene family (unfiltered and filtered) plus the looking-up scene
-    (scenes/snell-window.toml) and the thesis case 1, and print the power-spectrum slope alpha
-    of each (colorshift.validation.image_stats; natural scenes: about 2).
+    (scenes/snell-window.toml), the thesis case 1, and the thesis case 5 in Jerlov I and in
+    5C (veiling light), and print the power-spectrum slope alpha of each
+    (colorshift.validation.image_stats; natural scenes: about 2).
 
     Example: colorshift gallery --out docs/gallery
     """

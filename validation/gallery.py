@@ -6,8 +6,8 @@ PNGs, with the power-spectrum slope alpha of each.
 renders every scene of :func:`gallery_scenes` at ``--width`` x ``--height`` (default 480 x 270)
 and ``--spp`` (default 32) with PNG output, copies ``unfiltered.png`` and ``filtered.png`` to
 ``OUT/<name>-unfiltered.png`` / ``OUT/<name>-filtered.png``, and writes ``OUT/gallery.json``
-(scene, the keys it sets on it, size, spp, render seconds, and the power-spectrum slope of the linear unfiltered image
-from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it is, ``alpha``
+(scene, the keys it sets on it, size, spp, render seconds, and the power-spectrum slope of the
+linear unfiltered image from :mod:`colorshift.validation.image_stats`: ``alpha_raw`` of the render as it is, ``alpha``
 with the Monte-Carlo noise removed, from a second render with the next seed, fitted up to
 ``alpha_fit_hi_cpp`` cycles/pixel, where the scene's power still exceeds the noise's, and
 ``alpha_direct`` of the noise-free analytic-integrator image of the same scene: direct light on the
@@ -48,8 +48,8 @@ FIXED = (
     ("snell-window", "snell-window.toml"),
 )
 #: Scene keys a gallery image sets on its file (``--set`` syntax): the thesis case 5 (8.3 m away)
-#: again in turbid oceanic water (Jerlov III), where the veiling light (light scattered into the camera ray)
-#: hides the wall that stands out in Jerlov I.
+#: again in turbid oceanic water (Jerlov III), where the veiling light (light scattered into the
+#: camera ray) hides the wall that stands out in Jerlov I.
 OVERRIDES = {"thesis-case-5-jerlov-III": ('water.type="III"',)}
 
 
@@ -141,10 +141,11 @@ def render_one(name: str, scene: Path, out: Path, *, width: int, height: int, sp
         rel = rel.relative_to(ROOT)
     except ValueError:
         pass
-    return {"name": name, "scene": str(rel), "overrides": list(overrides), "width": width, "height": height, "spp": spp,
-            "integrator": result.integrator, "render_s": round(seconds, 1),
-            "alpha": _rounded(corrected and corrected.alpha),
-            "alpha_fit_hi_cpp": _rounded(corrected and corrected.f_hi_cpp), "alpha_raw": _rounded(alpha_raw),
+    fitted = corrected is not None
+    return {"name": name, "scene": str(rel), "overrides": list(overrides), "width": width, "height": height,
+            "spp": spp, "integrator": result.integrator, "render_s": round(seconds, 1),
+            "alpha": _rounded(corrected.alpha if fitted else None),
+            "alpha_fit_hi_cpp": _rounded(corrected.f_hi_cpp if fitted else None), "alpha_raw": _rounded(alpha_raw),
             "alpha_direct": _rounded(alpha_direct), "alpha_direct_centre": _rounded(alpha_centre),
             "direct_supersample": direct_supersample(width, height)}
 
@@ -198,11 +199,10 @@ def make_gallery(out, *, width: int = 480, height: int = 270, spp: int = 32, onl
 
     old = []
     index = out / "gallery.json"
+    order = {n: i for i, (n, _) in enumerate(gallery_scenes())}
     if index.exists() and only:
         # Rows of images no longer in the gallery (a renamed entry) are dropped with the rest.
-        current = {n for n, _ in gallery_scenes()}
-        old = [r for r in json.loads(index.read_text()) if r["name"] not in only and r["name"] in current]
-    order = {n: i for i, (n, _) in enumerate(gallery_scenes())}
+        old = [r for r in json.loads(index.read_text()) if r["name"] not in only and r["name"] in order]
     merged = sorted(old + rows, key=lambda r: order.get(r["name"], len(order)))
     atomic_write_text(index, json.dumps(merged, indent=2) + "\n")
     return rows

@@ -159,6 +159,12 @@ _GENERATORS = {"massive-coral": coral.massive, "branching-coral": coral.branchin
                "ripples": terrain.ripples}
 
 
+def default_keys(kind: str) -> dict:
+    """A kind's keys at their defaults, the required ones left out: what a generator called from
+    another (a colony of a field, a nursery tree's fragment) starts from."""
+    return {k: key.default for k, key in SCHEMAS[kind].items() if not key.required}
+
+
 def build_local(kind: str, obj: dict, rng):
     """The mesh of a solid kind in its local frame (growing along +z from the origin)."""
     return _GENERATORS[kind](obj, rng)

@@ -62,9 +62,9 @@ def _diameters(rng, obj: dict) -> np.ndarray:
 
 def _colony(kind: str, diameter_m: float, max_faces: int, rng) -> trimesh.Trimesh:
     """One colony in the field's local frame at the origin, growing along +z."""
-    from colorshift.sim.scene.shapes import SCHEMAS, build_local
+    from colorshift.sim.scene.shapes import build_local, default_keys
 
-    obj = {k: key.default for k, key in SCHEMAS[kind].items() if not key.required}
+    obj = default_keys(kind)
     obj["max_faces"] = max_faces
     try:
         mesh = build_local(kind, obj, rng)

@@ -57,9 +57,9 @@ def _straight(a, b, radius: float, sections: int) -> trimesh.Trimesh:
 
 
 def _fragment(height_m: float, max_faces: int, rng) -> trimesh.Trimesh:
-    from colorshift.sim.scene.shapes import SCHEMAS, build_local
+    from colorshift.sim.scene.shapes import build_local, default_keys
 
-    obj = {k: key.default for k, key in SCHEMAS["branching-coral"].items() if not key.required}
+    obj = default_keys("branching-coral")
     obj.update(height_m=height_m, branch_radius_m=height_m / 30, levels=FRAGMENT_LEVELS,
                children=FRAGMENT_CHILDREN, max_faces=max_faces)
     return build_local("branching-coral", obj, rng)

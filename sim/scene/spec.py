@@ -146,7 +146,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         "sun instead of cosine-weighted (or from the phase function around the path), combined with "
                         "the other density as one mixture (unbiased for any value): light scattered near the sun "
                         "is weighted by the forward peak of the phase function, and without this it comes as rare, "
-                        "huge samples (fireflies). 0 turns it off.", 0.0, 0.95),
+                        "huge samples (fireflies). 0 turns it off. full-transport in clear water (particle "
+                        "scattering optical depth tau_p above the camera below 0.05) takes at most 2 sqrt(tau_p) "
+                        "(0 in pure water): there the peak holds little light.", 0.0, 0.95),
         "interreflection": Key("bool", True, "beer-lambert: one bounce of light between objects (sand lighting "
                                "a wall from below)."),
         "passes": Key("int", 0, "Render in this many passes (progress bar); 0 = automatic.", 0, 1 << 16),

@@ -192,9 +192,10 @@ TURBID = {"type": "3C"}
 
 @pytest.mark.parametrize("max_depth", [64, 4])
 def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
-    """full-transport compacts its wavefront to the live paths after every vertex and gathers
-    their random numbers (integrators/wavefront.py, Lanes): the image must be the one the
-    uncompacted loop makes from the same seed, to float rounding. Turbid water with a floor, so
+    """full-transport compacts its wavefront to the live paths and gathers their random numbers
+    (integrators/wavefront.py, Lanes): the image must be the one the uncompacted loop makes from
+    the same seed, to float rounding, both with compaction after every vertex where a path
+    ended (COMPACT_BELOW = 1) and with the default (only below half alive). Turbid water with a floor, so
     that paths reach Russian roulette (vertex 8) and the wavefront shrinks many times; and
     max_depth 4, where the loop ends with paths still alive (their last vertex's light was once
     lost, 7 % at max_depth 3). Negative control: another seed moves the pixels by far more than
@@ -203,10 +204,13 @@ def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
 
     from colorshift.sim.render.render import render
 
-    resolved = _scattering_scene(TURBID, floor=True, max_depth=max_depth)
-    compacted = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
-    other_seed = render(resolved, integrator="full-transport", spp=4, seed=6, progress=False)
     from colorshift.sim.render.integrators import wavefront
+
+    resolved = _scattering_scene(TURBID, floor=True, max_depth=max_depth)
+    default = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
+    other_seed = render(resolved, integrator="full-transport", spp=4, seed=6, progress=False)
+    monkeypatch.setattr(wavefront, "COMPACT_BELOW", 1.0)
+    compacted = render(resolved, integrator="full-transport", spp=4, seed=5, progress=False)
 
     def keep_every_lane(self, alive):
         return True if dr.any(alive) else None
@@ -218,6 +222,7 @@ def test_compacting_the_live_paths_changes_no_pixel(monkeypatch, max_depth):
         scale = np.abs(b).max()
         assert scale > 0
         assert np.abs(a - b).max() < 1e-5 * scale, name
+        assert np.abs(default.linear[name] - b).max() < 1e-5 * scale, name
         assert np.abs(c - b).max() > 1e-2 * scale, name
 
 
@@ -405,3 +410,54 @@ def test_early_roulette_keeps_the_mean_of_no_roulette():
     z = _agree(_block_means(early), _block_means(never))
     assert np.all(np.abs(z) < Z_MAX), z
     assert np.any(np.abs(_agree(_block_means(short), _block_means(never))) > Z_MAX)
+
+
+@pytest.mark.parametrize("water, sun_lobe, expected", [("pure", 0.5, 0.0), ("I", 0.5, "rule"), ("IA", 0.5, "rule"),
+                                                       ("IA", 0.05, 0.05), ("IB", 0.5, 0.5), ("3C", 0.5, 0.5),
+                                                       ("3C", 0.0, 0.0)])
+def test_the_sun_lobe_shrinks_in_clear_water_only(water, sun_lobe, expected):
+    """full_transport.sun_lobe_share: in clear water (tau_p < CLEAR_TAU_MAX) the share drawn
+    around the sun is min(render.sun_lobe, 2 sqrt(tau_p)), 0 in pure water; with particles it is
+    render.sun_lobe; 0 leaves the lobe out of the code. The share reaches the kernels opaque
+    (test_a_new_sun_water_or_depth_reuses_the_compiled_kernels compares I with IA)."""
+    from colorshift.sim.render.integrators import full_transport as ft
+    from colorshift.sim.render.render import Renderer
+
+    r = _thesis(water, "camera.width=8", "camera.height=6", f"render.sun_lobe={sun_lobe}")
+    integrator = Renderer(r, integrator="full-transport").scene.integrator()
+    tau = integrator.particle_tau
+    if expected == "rule":
+        assert tau < ft.CLEAR_TAU_MAX
+        expected = ft.LOBE_CLEAR_SCALE * np.sqrt(tau)
+        assert 0.0 < expected < sun_lobe
+    assert integrator.lobe == pytest.approx(expected, rel=1e-6, abs=1e-12), tau
+    assert integrator.lobe_on == (sun_lobe > 0)
+
+
+def test_the_wavefront_is_compacted_only_when_most_of_it_is_dead():
+    """wavefront.Lanes.compact: None when no lane is alive; True (no gather, the dead lanes ride
+    along masked) while at least COMPACT_BELOW of the lanes are alive; below that the indices of
+    the live lanes, in order. test_compacting_the_live_paths_changes_no_pixel shows that either
+    way gives the same image."""
+    from colorshift.sim.render.variants import use_variant
+
+    use_variant("auto")
+    import drjit as dr
+    import mitsuba as mi
+
+    from colorshift.sim.render.integrators import wavefront
+
+    def compact(pattern):
+        return wavefront.Lanes(sampler=None).compact(mi.Bool(pattern))
+
+    n = 100
+    share = wavefront.COMPACT_BELOW
+    mostly = [k < int(np.ceil(share * n)) for k in range(n)]
+    assert compact(mostly) is True
+    assert compact([True] * n) is True
+    assert compact([False] * n) is None
+    few = [k % 4 == 1 for k in range(n)]             # a quarter alive
+    keep = compact(few)
+    assert keep is not True and keep is not None
+    assert np.array(keep).tolist() == [k for k in range(n) if k % 4 == 1]
+    assert dr.width(keep) == n // 4

@@ -271,7 +271,7 @@ def sample_object_direction(phase, n, to_sun, lobe: float, u_pick, u_component, 
     sampling) in front of rho; 0 where the direction is below the surface. ``d_sun``: the
     direction around the sun already drawn from the same random numbers, if the caller has it."""
     d_cos = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u2))
-    if lobe <= 0.0:
+    if isinstance(lobe, (int, float)) and lobe <= 0.0:
         return d_cos, mi.Float(1.0)
     if d_sun is None:
         d_sun, _ = phase.sample_direction(to_sun, u_component, u2.x, u2.y, active)

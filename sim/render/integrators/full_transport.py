@@ -36,6 +36,27 @@ the path's spectral throughput on the fixed wavelength quadrature of
   mixture (:func:`common.sample_object_direction`; the balance weights of the disk and the
   window use the mixture's pdf too): the next vertex's sunlight passes the forward peak, and a
   path must not meet that peak only by chance;
+* **the sun lobe in clear water** (:func:`sun_lobe_share`): where the particles' scattering
+  optical depth above the camera tau_p (below, "Where roulette starts") is below CLEAR_TAU_MAX,
+  the share is min(sun_lobe, ``LOBE_CLEAR_SCALE`` (2) sqrt(tau_p)), 0 in pure water. There the
+  forward peak holds little light (a share ~tau_p of the sunlight), and the lobe's directions,
+  half of them at 0.5, were wasted on the light between objects, the first bounce that is most
+  of a clear-water image's noise (thesis scene 8.3 m / 2 m, Jerlov I, 160 x 90, 16 spp: object
+  MSE 2.45e-4 with direct light only, 1.15e-3 with one bounce). The square root: a firefly's
+  size goes as b_p / share and its rate as b_p, so the best share grows like sqrt(b_p).
+  Measured 2026-12-25 (160 x 90, 16 spp x 16 seeds, relative MSE against 8 x 128 spp of the
+  same integrator; shares tried in the thesis scene: I 0.5 / 0.35 / 0.25 / 0.15 / 0.1 / 0.05
+  / 0: 2.93 / 2.64 / 2.48 / 2.37 / 2.33 / 2.31 / 2.67e-3, the last with fireflies on the sand;
+  IA 0.5 / 0.3 / 0.2 / 0.1: 3.44 / 3.03 / 4.9 (+-1.9, fireflies) / 3.64e-3; pure 0.5 / 0.02 /
+  0: 2.89 / 2.14 / 2.11e-3). The rule against 0.5: thesis 8.3 m / 2 m I (share 0.079) 2.93 ->
+  2.33e-3, IA (0.31) 3.44 -> 3.03e-3, pure (0) 2.89 -> 2.11e-3, thesis 5 m / 8.3 m I 1.71 ->
+  1.64e-3, sandy bottom I 0.914 -> 0.908e-3. The price is time: the lobe's directions that
+  point into the object (cosine 0) ended their paths at once, cosine-weighted ones go on
+  (thesis scene, 160 x 90, 16 spp: 219 779 lanes at the second vertex against 178 794), so a
+  render takes 5-15 % longer (480 x 270, 16 spp: relative MSE 2.92 -> 2.39e-3, 2.58-2.68 ->
+  2.85-3.25 s). The share reaches the
+  kernels opaque (one kernel for every water); ``render.sun_lobe`` = 0 still leaves the lobe
+  out of the code;
 * **Russian roulette** from vertex ``rr_depth`` (8) on, survival
   min(max_i beta_i / beta_1 * exp(sigma sec(theta_sun) (z_1 - z)), 0.95) with beta_i the
   throughput that reached the vertex (before the new direction's weight), beta_1 that of the
@@ -77,20 +98,26 @@ Each vertex's radiance per source and node is folded into the sensor channels at
 value_k += sum_s sum_i Q_ski L_si (the quadrature's weights, the source spectrum inside them; the
 fold is linear, so folding per vertex is folding the path's sum). The throughput is kept as amp_i
 (products of b_i and rho_i), the camera side's length in water and a scalar weight, so each
-vertex costs one exponential per node and source. The
+vertex costs one exponential per node and source, computed by :func:`.fast_exp.exp_neg` (about
+20 operations against Dr.Jit's 34, relative error <= 4e-6: the thesis scene's first vertex
+kernel went from 12 547 to 11 007 operations, its kernels' time at 160 x 90 and 16 spp in I
+from 0.31-0.34 s to 0.27-0.31 s, images equal to 1e-7; at 480 x 270 the render time did not
+move measurably, 2.65 against 2.67 s, alternated in one process). The
 sampler only ever draws geometry: no seed or sample of the render touches a wavelength, so the
 images have no spectral noise (``tests/sim/test_full_transport.py`` shows that changing the
 rays' wavelengths changes no output). The outputs are the channel AOVs and the ground truth of
 :data:`common.GROUND_TRUTH`; the spectrum output is 0.
 
 The loop runs in Dr.Jit's evaluated (wavefront) style, one kernel per vertex, until no lane is
-alive or ``max_depth`` is reached. After every vertex the wavefront is compacted to the live
+alive or ``max_depth`` is reached. After a vertex that leaves fewer than half of its lanes
+alive (``wavefront.COMPACT_BELOW``, where the measurements are) the wavefront is compacted to the live
 paths (:class:`.wavefront.Lanes`): without it each vertex's kernel ran over every lane, dead or alive, and
 in the thesis scene (Jerlov I, 240 x 135, 8 spp) the 21 vertex kernels over 259 200 lanes did
 6.9x the work of the 0.79 M live lane-vertices. The random numbers are still drawn over the whole wavefront
 (the sampler stratifies a pixel's samples) and gathered, so compaction changes no pixel
 (``tests/sim/test_full_transport.py``); measured at 480 x 270, 16 spp, thesis scene, I: 29.6 s
-before, 8.7 s after.
+before, 8.7 s after (compacting after every vertex; compacting only below half alive took
+another 9-12 % off in I and 26 % in 3C).
 """
 
 from __future__ import annotations
@@ -102,6 +129,7 @@ import numpy as np
 from colorshift.sim.render.integrators.common import (GROUND_TRUTH, SAMPLE_CHANNELS, SUN_LOBE, SceneConstants,
                                                       ground_truth, opaque_float, primary_hit, sample_object_direction,
                                                       segment_end, sun_lobe_pdf)
+from colorshift.sim.render.integrators.fast_exp import exp_neg
 from colorshift.sim.render.integrators.wavefront import Lanes, gather_state
 from colorshift.sim.render.water_phase import DrJitPhase
 
@@ -114,6 +142,19 @@ CLEAR_TAU_MAX = 0.05
 #: ... and the survival probability is capped at RR_MAX_SURVIVAL_CLEAR instead of RR_MAX_SURVIVAL.
 RR_MAX_SURVIVAL_CLEAR = 0.25
 RR_MAX_SURVIVAL = 0.95
+
+
+#: In clear water (particle_tau < CLEAR_TAU_MAX) the sun lobe's share is at most
+#: LOBE_CLEAR_SCALE sqrt(particle_tau) (module docstring, "the sun lobe in clear water").
+LOBE_CLEAR_SCALE = 2.0
+
+
+def sun_lobe_share(sun_lobe: float, particle_tau: float) -> float:
+    """The share of continuations drawn around the sun: ``sun_lobe`` (render.sun_lobe), or in
+    clear water min(sun_lobe, LOBE_CLEAR_SCALE sqrt(particle_tau)), module docstring."""
+    if particle_tau < CLEAR_TAU_MAX:
+        return min(sun_lobe, LOBE_CLEAR_SCALE * float(np.sqrt(max(particle_tau, 0.0))))
+    return sun_lobe
 
 
 def roulette(particle_tau: float) -> tuple[int, float]:
@@ -165,8 +206,9 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         # Without scattering no distance is sampled: every segment is passed with probability 1.
         self.rate = float(min(self.c)) if self.scatters else 0.0
         self.far = min(30.0 / max(self.rate, 1e-6), 2000.0)
-        # The sun lobe only helps where a later vertex scatters sunlight.
-        self.lobe = self.sun_lobe if (self.scatters and self.use_sun) else 0.0
+        # The sun lobe only helps where a later vertex scatters sunlight (in the code where
+        # render.sun_lobe > 0; its share, water-dependent, reaches the kernels opaque).
+        self.lobe_on = self.sun_lobe > 0.0 and self.scatters and self.use_sun
         # Russian roulette's gain per metre climbed (module docstring): direct sunlight at the
         # band's lowest attenuation; the sky's window is near the zenith, sec ~ 1.
         self.rr_gain_per_m = self.rate * (consts.sun_sec_value if self.use_sun else 1.0)
@@ -177,6 +219,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.particle_tau = b_particles * consts.camera_depth_m * (consts.sun_sec_value if self.use_sun else 1.0)
         start, self.rr_cap = roulette(self.particle_tau)
         self.rr_start = self.rr_depth if self.rr_depth is not None else start
+        self.lobe = sun_lobe_share(self.sun_lobe, self.particle_tau) if self.lobe_on else 0.0
         # What the kernels read, held opaque (common.opaque_float): a new water, filter, camera or
         # sun changes these values, not the kernels, so nothing is compiled again.
         k = opaque_float
@@ -186,6 +229,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         self.k_fraction = [k(x) for x in self.particle_fraction] if self.particle_fraction else None
         self.k_rate, self.k_far = k(self.rate), k(self.far)
         self.k_rr_gain_per_m, self.k_rr_cap = k(self.rr_gain_per_m), k(self.rr_cap)
+        self.k_lobe, self.k_lobe_rest = k(self.lobe), k(1.0 - self.lobe)
         self.k_q = {source: [[k(x) for x in row] for row in weights]
                     for source, weights in (("sun", self.q_sun), ("sky", self.q_sky)) if weights is not None}
         self.ready = True
@@ -206,10 +250,10 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
     def _water_pdf(self, pdf_path, direction, active):
         """The density (1/sr) of a continuation from a scattering event: the phase function around
         the path (pdf_path) mixed with the phase function around the sun (share self.lobe)."""
-        if self.lobe <= 0.0:
+        if not self.lobe_on:
             return pdf_path
         around_sun = sun_lobe_pdf(self.phase, self.consts.to_sun, direction, active)
-        return dr.fma(around_sun, self.lobe, (1.0 - self.lobe) * pdf_path)
+        return dr.fma(around_sun, self.k_lobe, self.k_lobe_rest * pdf_path)
 
     def _fold(self, lights):
         """Channel values sum_s sum_i Q_ski L_si of per-node radiances (Q opaque: every weight is
@@ -228,7 +272,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
         """A source met at the end of the segment (no next-event sample): radiance_i += amp_i
         exp(-(c_i - rate) path) fac on the lanes ``seen``."""
         for i in range(self.n):
-            radiance[i] = dr.select(seen, dr.fma(amp[i] * dr.exp(-self.k_decay[i] * path), fac, radiance[i]),
+            radiance[i] = dr.select(seen, dr.fma(amp[i] * exp_neg(-self.k_decay[i] * path), fac, radiance[i]),
                                     radiance[i])
 
     def _dims(self, depth, last):
@@ -286,7 +330,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             for i in range(self.n):
                 # exp(-c_i (path + length)) / exp(-rate path): the camera side's transmittance
                 # over its sampling probability (no overflow: c_i >= rate).
-                e = dr.exp(dr.fma(-self.k_decay[i], path, -self.k_c[i] * length))
+                e = exp_neg(dr.fma(-self.k_decay[i], path, -self.k_c[i] * length))
                 geom = dr.select(on_object, w_obj, ph[i])
                 # select, not a zero weight: a lane that is not lit may hold inf or NaN.
                 radiance[i] = dr.select(ok, dr.fma(node[i] * e, w * geom, radiance[i]), radiance[i])
@@ -346,7 +390,7 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
                 fac = dr.select(window, c.sky_factor(cur.d.z), 0.0)
                 sky = lights["sky"]
                 for i in range(self.n):
-                    sky[i] = fac * dr.exp(-self.k_decay[i] * path)
+                    sky[i] = fac * exp_neg(-self.k_decay[i] * path)
             if depth > 0 and self.q_sky is not None and self.scatters:
                 # The window seen after a phase-sampled scattering: the sky's share of the balance
                 # heuristic (the other share is _nee's window sample).
@@ -389,14 +433,14 @@ class FullTransportIntegrator(mi.SamplingIntegrator):
             u_component = lanes.next_1d()
             u_pick = lanes.next_1d()
             # One direction around the sun from these random numbers, for objects and water alike.
-            d_sun = self.phase.sample_direction(c.to_sun, u_component, u2.x, u2.y, vertex)[0] if self.lobe > 0.0 else None
-            d_obj, obj_factor = sample_object_direction(self.phase, n, c.to_sun, self.lobe, u_pick, u_component, u2,
-                                                        on_object, d_sun=d_sun)
+            d_sun = self.phase.sample_direction(c.to_sun, u_component, u2.x, u2.y, vertex)[0] if self.lobe_on else None
+            d_obj, obj_factor = sample_object_direction(self.phase, n, c.to_sun, self.k_lobe if self.lobe_on else 0.0,
+                                                        u_pick, u_component, u2, on_object, d_sun=d_sun)
             vertex &= ~on_object | (obj_factor > 0)
             if self.scatters:
                 d_water, _ = self.phase.sample_direction(cur.d, u_component, u2.x, u2.y, vertex)
-                if self.lobe > 0.0:
-                    d_water = dr.select(u_pick < self.lobe, d_sun, d_water)
+                if self.lobe_on:
+                    d_water = dr.select(u_pick < self.k_lobe, d_sun, d_water)
                 ph, pdf_path = self._phase_nodes(dr.dot(cur.d, d_water), in_water)
                 pdf = self._water_pdf(pdf_path, d_water, in_water)
                 inv_pdf = dr.select(pdf > 0, 1.0 / pdf, 0.0)

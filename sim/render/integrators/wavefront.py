@@ -17,6 +17,16 @@ def gather_state(state, index):
     return dr.gather(type(state), state, index)
 
 
+#: Compact only when fewer than this share of the lanes are alive. Gathering a path's state
+#: (about 80 floats) costs more than carrying a few dead lanes through a vertex: in Jerlov I 95 %
+#: of the paths go on after the first vertex, and compacting them anyway made the second vertex
+#: twice as dear per lane as the first. Thesis scene, full-transport, 16 spp, medians of 3
+#: renders alternated in one process (2026-12-25): Jerlov I at 480 x 270 2.57 / 2.32 / 2.25 s
+#: (always / below 0.9 / below 0.7), again 2.40 / 2.10 / 2.18 / 2.19 s (always / 0.7 / 0.5 /
+#: 0.3); 3C at 240 x 135 1.96 / 1.60 / 1.45 s (always / 0.7 / 0.5). Images identical.
+COMPACT_BELOW = 0.5
+
+
 class Lanes:
     """The wavefront's lanes whose paths are still alive, and their random numbers.
 
@@ -65,13 +75,14 @@ class Lanes:
                 dr.scatter_add(acc[k], v, self.index)
 
     def compact(self, alive):
-        """None when no lane is alive; True when all are (nothing to gather); else the indices
-        of the live lanes into the current arrays, which become the lanes."""
+        """None when no lane is alive; True when at least COMPACT_BELOW of them are (nothing to
+        gather: the dead lanes ride along, masked by ``alive``); else the indices of the live
+        lanes into the current arrays, which become the lanes."""
         count = dr.count(alive)
         count = int(count[0]) if hasattr(count, "__len__") else int(count)
         if count == 0:
             return None
-        if count == dr.width(alive):
+        if count >= COMPACT_BELOW * dr.width(alive):
             return True
         keep = dr.compress(alive)
         self.index = keep if self.index is None else dr.gather(mi.UInt32, self.index, keep)

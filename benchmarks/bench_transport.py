@@ -8,12 +8,14 @@
    difference (goal: within 0.5 %), its Z and each integrator's relative standard error (the
    difference is resolved to about twice the larger one).
 2. **Efficiency** 1/(MSE t) against volpathmis in I and 3C: each integrator at a fixed spp,
-   timed, repeated with different seeds; MSE against its own converged reference of part 1 (the
+   timed, repeated with different seeds, the two integrators' renders alternated; MSE against its own converged reference of part 1 (the
    variance of that mean of 8 seeds subtracted), relative to the mean squared signal, averaged over
    the channels (goals: >= 100 x in I, >= 30 x in 3C). A figure whose references' own variance
    is more than REFERENCE_SHARE_MAX of a raw squared error is flagged as not usable. At 40 x 24
    a full-transport render's fixed cost is most of its time, so the full run measures Jerlov I
-   at 160 x 90 too (:func:`efficiency_at_size`).
+   at 160 x 90 too (:func:`efficiency_at_size`), there also with both integrators at 64 spp:
+   stratified sampling makes the MSE fall faster than 1 / spp, so the figure depends on the
+   samples, and 16 against 64 spp compares full-transport at a quarter of volpathmis's.
 3. **Multiple scattering** in I, III, 3C: the image fraction per channel that full-transport
    has beyond (a) the direct light and light scattered once along the camera ray
    (full-transport with max_depth = 2) and (b) ``beer-lambert`` (single scattering and one
@@ -175,13 +177,29 @@ def _timed_mse(resolved, integrator, spp, repeats, ref, ref_var, cache):
 REFERENCE_SHARE_MAX = 0.25
 
 
+def _alternated_timed_mse(resolved, runs, repeats, refs, cache):
+    """:func:`_timed_mse` of several (integrator, spp) runs, their renders alternated (one of
+    each, then the next seed), so that the machine's drift over the minutes of a measurement
+    moves every run alike; medians over ``repeats`` seeds. Returns {integrator: (mse, s, share)}."""
+    for integ, n in runs:
+        _run(resolved, integ, n, 1, cache)        # compile
+    got = {integ: ([], [], []) for integ, _ in runs}
+    for k in range(repeats):
+        for integ, n in runs:
+            img, t = _run(resolved, integ, n, 100 + k, cache)
+            m, f = _relative_mse(stack(img), *refs[integ])
+            for store, v in zip(got[integ], (m, t, f)):
+                store.append(v)
+    return {integ: tuple(float(np.median(v)) for v in vals) for integ, vals in got.items()}
+
+
 def efficiency(refs, *, waters=("I", "3C"), spp=(16, 64), repeats=3, log=print):
+    """Part 2: 1/(MSE t) of full-transport at spp[0] over volpathmis's at spp[1], the renders
+    alternated (:func:`_alternated_timed_mse`)."""
     out = {}
     for water in waters:
         r, cache = refs[water]["_resolved"], refs[water]["_cache"]
-        res = {}
-        for integ, n in zip(("full-transport", "volpathmis"), spp):
-            res[integ] = _timed_mse(r, integ, n, repeats, *refs[water][integ], cache)
+        res = _alternated_timed_mse(r, list(zip(("full-transport", "volpathmis"), spp)), repeats, refs[water], cache)
         eff = {k: 1.0 / (m * t) for k, (m, t, _) in res.items()}
         ratio = eff["full-transport"] / eff["volpathmis"]
         share = {k: v[2] for k, v in res.items()}
@@ -203,7 +221,10 @@ def efficiency_at_size(*, water="I", width=160, height=90, spp=(1024, 4096), log
     mostly fixed cost (about 38 us a sample against 4 us at 480 x 270)."""
     log(f"  efficiency at {width} x {height}, Jerlov {water}:")
     conv, refs = converged(waters=(water,), width=width, height=height, spp=spp, log=log)
-    return {"converged_agreement": conv, "efficiency": efficiency(refs, waters=(water,), log=log)}
+    # Also at equal samples: a full-transport render has a fixed cost (Python tracing its
+    # vertex loop, about 0.09 s at 160 x 90) that 16 spp does not amortise.
+    return {"converged_agreement": conv, "efficiency": efficiency(refs, waters=(water,), log=log),
+            "efficiency_equal_spp": efficiency(refs, waters=(water,), spp=(64, 64), log=log)}
 
 
 def multiple_scattering(*, waters=("I", "III", "3C"), width=40, height=24, spp=256, log=print):

@@ -160,16 +160,10 @@ def _relative_mse(img, ref, ref_var):
 def _timed_mse(resolved, integrator, spp, repeats, ref, ref_var, cache):
     """(median relative MSE against ``ref``, median render seconds, median share of the raw
     squared error that was the reference's own variance) of ``repeats`` renders with other
-    seeds, after one untimed render that compiles the kernels."""
-    _run(resolved, integrator, spp, 1, cache)
-    mse, share, times = [], [], []
-    for k in range(repeats):
-        img, t = _run(resolved, integrator, spp, 100 + k, cache)
-        m, f = _relative_mse(stack(img), ref, ref_var)
-        mse.append(m)
-        share.append(f)
-        times.append(t)
-    return float(np.median(mse)), float(np.median(times)), float(np.median(share))
+    seeds, after one untimed render that compiles the kernels: :func:`_alternated_timed_mse`
+    of one run."""
+    return _alternated_timed_mse(resolved, [(integrator, spp)], repeats, {integrator: (ref, ref_var)},
+                                 cache)[integrator]
 
 
 # Above this share of the raw squared error the subtracted reference variance decides the MSE,
@@ -178,9 +172,10 @@ REFERENCE_SHARE_MAX = 0.25
 
 
 def _alternated_timed_mse(resolved, runs, repeats, refs, cache):
-    """:func:`_timed_mse` of several (integrator, spp) runs, their renders alternated (one of
-    each, then the next seed), so that the machine's drift over the minutes of a measurement
-    moves every run alike; medians over ``repeats`` seeds. Returns {integrator: (mse, s, share)}."""
+    """:func:`_timed_mse` of several (integrator, spp) runs (``refs``: {integrator: (ref,
+    ref_var)}), their renders alternated (one of each, then the next seed), so that the
+    machine's drift over the minutes of a measurement moves every run alike; medians over
+    ``repeats`` seeds. Returns {integrator: (mse, s, share)}."""
     for integ, n in runs:
         _run(resolved, integ, n, 1, cache)        # compile
     got = {integ: ([], [], []) for integ, _ in runs}
@@ -221,8 +216,8 @@ def efficiency_at_size(*, water="I", width=160, height=90, spp=(1024, 4096), log
     mostly fixed cost (about 38 us a sample against 4 us at 480 x 270)."""
     log(f"  efficiency at {width} x {height}, Jerlov {water}:")
     conv, refs = converged(waters=(water,), width=width, height=height, spp=spp, log=log)
-    # Also at equal samples: a full-transport render has a fixed cost (Python tracing its
-    # vertex loop, about 0.09 s at 160 x 90) that 16 spp does not amortise.
+    # Also at equal samples: stratified sampling makes the MSE fall faster than 1 / spp, so
+    # 16 against 64 spp compares full-transport at a quarter of volpathmis's samples.
     return {"converged_agreement": conv, "efficiency": efficiency(refs, waters=(water,), log=log),
             "efficiency_equal_spp": efficiency(refs, waters=(water,), spp=(64, 64), log=log)}
 

@@ -17,7 +17,7 @@ import click
 def gallery(out_dir, width, height, spp, only, keep_renders):
     """Render one image per scene family (unfiltered and filtered) plus the looking-up scene
     (scenes/snell-window.toml), the thesis case 1, and the thesis case 5 in Jerlov I and in
-    5C (veiling light), and print the power-spectrum slope alpha of each
+    Jerlov III (veiling light), and print the power-spectrum slope alpha of each
     (colorshift.validation.image_stats; natural scenes: about 2).
 
     Example: colorshift gallery --out docs/gallery

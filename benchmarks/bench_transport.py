@@ -82,6 +82,36 @@ def _run(resolved, integrator, spp, seed, cache):
     return res, res.timings_s["render_s"]
 
 
+def _checkpointed_run(resolved, integrator, spp, seed, cache, checkpoint):
+    """(images (n, H, W, 3), region masks of this render, render seconds) of one render, read
+    from ``checkpoint`` (a folder, or None for none) when an earlier run left it there. A file
+    is named after what made it (the resolved scene, integrator, spp and seed), written
+    atomically, so a run that is killed loses at most the render in progress and a changed
+    scene never reads another's images."""
+    import io
+    import json
+
+    from colorshift.files import atomic_write_bytes
+    from colorshift.seeds import content_label
+
+    path = None
+    if checkpoint is not None:
+        ident = json.dumps({"spec": resolved.spec, "integrator": integrator, "spp": spp, "seed": seed},
+                           sort_keys=True, default=str)
+        path = Path(checkpoint) / f"{integrator}-{spp}spp-seed{seed}-{content_label(ident)}.npz"
+        if path.exists():
+            with np.load(path) as f:
+                masks = {name: f[f"mask_{k}"] for k, name in enumerate(REGIONS)}
+                return f["images"], masks, float(f["render_s"])
+    res, t = _run(resolved, integrator, spp, seed, cache)
+    images, masks = stack(res), region_masks(res)
+    if path is not None:
+        buf = io.BytesIO()
+        np.savez(buf, images=images, render_s=t, **{f"mask_{k}": masks[name] for k, name in enumerate(REGIONS)})
+        atomic_write_bytes(path, buf.getvalue())
+    return images, masks, t
+
+
 def region_masks(result):
     gt = result.ground_truth
     names = result.resolved.material_names
@@ -101,29 +131,36 @@ def _region_means(img, masks):
 
 
 def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, spp=(4096, 16384), seeds=8,
-              log=print):
+              checkpoint=None, log=print):
     """Part 1; also returns the references for part 2.
 
     Each integrator renders ``seeds`` images with independent seeds, spp[k] / seeds samples each;
     a region mean's standard error is the spread of its ``seeds`` values (seeds - 1 degrees of
     freedom). Two halves (one degree of freedom) were used before 2026-12-24: in 3C both
     integrators' sand means are heavy-tailed (rare, very bright samples), and a 50-80 % difference
-    in sand looked like |Z| 8-15 where eight seeds show errors of about 10 % (README)."""
+    in sand looked like |Z| 8-15 where eight seeds show errors of about 10 % (README).
+
+    ``checkpoint``: a folder that keeps every render (:func:`_checkpointed_run`), so that a run
+    of hours (resolving 0.5 % in turbid water takes that on a 2-core machine) resumes where it
+    was killed; the renders are made seed by seed, the two integrators alternated, so whatever
+    is done is spread over both."""
     if int(seeds) < 2 or any(int(n) < seeds for n in spp):
         raise ValueError(f"converged: seeds must be at least 2 and at most each spp (got seeds={seeds}, spp={spp})")
     rows, refs = [], {}
     for water in waters:
         r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
         cache: dict = {}
-        images, times, masks = {}, {}, None
-        for integ, n in zip(("full-transport", "volpathmis"), spp):
-            runs = [_run(r, integ, n // seeds, 9001 + k, cache) for k in range(seeds)]
-            # One set of regions for every render: a pixel on a border is classified from its
-            # samples' mean ground truth, which differs from seed to seed (measured: each
-            # integrator's own regions put sand and open water 1-2 % apart in Jerlov I).
-            masks = region_masks(runs[0][0]) if masks is None else masks
-            images[integ] = np.array([stack(res) for res, _ in runs])
-            times[integ] = sum(t for _, t in runs)
+        integrators = ("full-transport", "volpathmis")
+        runs = {integ: [] for integ in integrators}
+        for k in range(seeds):
+            for integ, n in zip(integrators, spp):
+                runs[integ].append(_checkpointed_run(r, integ, n // seeds, 9001 + k, cache, checkpoint))
+        # One set of regions for every render: a pixel on a border is classified from its
+        # samples' mean ground truth, which differs from seed to seed (measured: each
+        # integrator's own regions put sand and open water 1-2 % apart in Jerlov I).
+        masks = runs["full-transport"][0][1]
+        images = {integ: np.array([img for img, _, _ in v]) for integ, v in runs.items()}
+        times = {integ: sum(t for _, _, t in v) for integ, v in runs.items()}
         region = {k: np.array([_region_means(img, masks) for img in v]) for k, v in images.items()}
         (m_ft, se_ft), (m_vp, se_vp) = ((x.mean(axis=0), x.std(axis=0, ddof=1) / np.sqrt(seeds))
                                         for x in (region["full-transport"], region["volpathmis"]))
@@ -404,9 +441,19 @@ if __name__ == "__main__":  # pragma: no cover
     ap.add_argument("--sun-lobe", action="store_true", help="only part 6 (render.sun_lobe at 0 and at its default)")
     ap.add_argument("--scene-variety", action="store_true", help="only part 7 (random sun, water and depth "
                                                                    "against one fixed scene)")
+    ap.add_argument("--converged", metavar="WATER", nargs="+",
+                    help="only part 1 (agreement with volpathmis) in these water types, with --spp, --seeds and "
+                         "--checkpoint")
+    ap.add_argument("--spp", metavar=("FULL_TRANSPORT", "VOLPATHMIS"), type=int, nargs=2, default=(4096, 16384),
+                    help="--converged: total samples per pixel of each integrator over all seeds (default 4096 16384)")
+    ap.add_argument("--seeds", type=int, default=8, help="--converged: renders per integrator (default 8)")
+    ap.add_argument("--checkpoint", metavar="FOLDER",
+                    help="--converged: keep every render in FOLDER and reuse what is there (a killed run resumes)")
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args()
-    if a.scene_variety:
+    if a.converged:
+        converged(waters=tuple(a.converged), spp=tuple(a.spp), seeds=a.seeds, checkpoint=a.checkpoint)
+    elif a.scene_variety:
         scene_variety(**(dict(samples=3, width=48, height=27, spp=4) if a.quick else {}))
     elif a.sun_lobe:
         sun_lobe(**(dict(width=80, height=45, spp=16) if a.quick else {}))

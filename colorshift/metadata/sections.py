@@ -163,7 +163,7 @@ class Render:
     variant: str = F("string", "Mitsuba variant")
     spp: int = F("integer", "samples per pixel", lo=1)
     seed: int = F("integer", "render seed", lo=0)
-    passes: int = F("integer", "render passes: kernel launches the samples were split into (full-transport: bands of image rows, colorshift.sim.render.passes)", lo=0)
+    passes: int = F("integer", "render passes: kernel launches the samples were split into (full-transport, beer-lambert: bands of image rows; colorshift.sim.render.passes)", lo=0)
 
 
 SECTIONS = (Camera, Water, Sun, Sky, Illumination, Isp, Image, GroundTruth, ObjectLegend, Render)

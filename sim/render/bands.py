@@ -5,11 +5,17 @@ per pixel, and a film's crop window (the only way to render part of it) is a lit
 kernels: every band at another offset compiled its kernels again (2-5 of them, seconds each,
 measured with Dr.Jit's kernel history). Here the band's first row is an opaque number, so one
 compiled set of kernels serves every band, and a pass can take all of a pixel's samples for a
-few rows at a time. For full-transport that is both faster and less noisy (the samples of a
-pixel stay one stratified set, and neighbouring lanes trace neighbouring rays): the thesis
-scene at 1920 x 1080, 16 spp, with ground truth and the ISP, took 66.4-71.7 s in 16 whole-film
-passes of 1 spp (beer-lambert 44.2-44.3 s in the same run) and, in a later run, 34.5-43.5 s in
-bands of 2e6 samples (beer-lambert 39.1-52.3 s; README, "Passes in bands of rows").
+few rows at a time. That is both faster and less noisy (the samples of a pixel stay one
+stratified set, and neighbouring lanes trace neighbouring rays). The thesis scene at
+1920 x 1080, 16 spp, with ground truth and the ISP:
+
+* full-transport took 66.4-71.7 s in 16 whole-film passes of 1 spp (beer-lambert 44.2-44.3 s in
+  the same run) and, in a later run, 34.5-43.5 s in bands of 2e6 samples;
+* beer-lambert took 42.1-43.0 s in 4 whole-film passes of 4 spp and 32.7-38.2 s in bands of
+  8e6 samples, alternated in one process; at 160 x 90, 16 spp in Jerlov I, one band's relative
+  MSE was 1.71e-3 against 2.66e-3 for 4 whole-film passes of 4 spp (medians of 8 seeds).
+
+README, "Passes in bands of rows".
 
 The camera samples are drawn as Mitsuba's ``SamplingIntegrator`` draws them (pixel jitter,
 then the wavelength sample of a spectral variant, through the sensor's ``sample_ray``), and a

@@ -5,12 +5,13 @@ pixel. Every pass of a render holds the same number of samples per pixel, a coun
 takes exactly, so the image holds exactly ``spp`` samples and one set of compiled kernels
 serves every pass.
 
-* Integrators rendered through ``mi.render`` (``beer-lambert``, ``volpath``, ``volpathmis``)
-  cover the whole film in every pass, so they split ``spp``.
-* Integrators in :data:`BANDED` are rendered by :mod:`colorshift.sim.render.bands`: a pass
-  takes as many of a pixel's samples as fit (all of them, unless a single row of them exceeds
-  the pass), over as many rows as fit. The samples of a pixel then stay one stratified set and
-  the wavefront is coherent (measured in that module's docstring).
+* The project's integrators (:data:`BANDED`: ``full-transport``, ``beer-lambert``) are
+  rendered by :mod:`colorshift.sim.render.bands`: a pass takes as many of a pixel's samples as
+  fit (all of them, unless a single row of them exceeds the pass), over as many rows as fit.
+  The samples of a pixel then stay one stratified set and the wavefront is coherent (measured
+  in that module's docstring).
+* Mitsuba's own (``volpath``, ``volpathmis``, the references) render through ``mi.render``,
+  which covers the whole film in every pass, so they split ``spp``.
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ SAMPLES_PER_PASS = 8_000_000
 #: Integrators whose per-sample state is larger than the default's (see
 #: :mod:`colorshift.sim.render.budget`).
 SAMPLES_PER_PASS_BY_INTEGRATOR = {"full-transport": 2_000_000}
-#: Integrators rendered in bands of rows (:mod:`colorshift.sim.render.bands`).
-BANDED = frozenset({"full-transport"})
+#: Integrators rendered in bands of rows (:mod:`colorshift.sim.render.bands`). Mitsuba's own
+#: stay on ``mi.render``: they are the references, rendered the way Mitsuba renders them.
+BANDED = frozenset({"full-transport", "beer-lambert"})
 
 
 def samples_per_pass(integrator: str) -> int:

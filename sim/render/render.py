@@ -1,8 +1,9 @@
 """Rendering a resolved scene: linear image per (filter) and ground truth, in passes.
 
 The samples are split into passes (:mod:`colorshift.sim.render.passes`: bands of rows at all of
-a pixel's samples for full-transport, rendered by :mod:`colorshift.sim.render.bands`; the whole
-film at part of them, through ``mi.render``, for the others) with seeds derived from
+a pixel's samples for full-transport and beer-lambert, rendered by
+:mod:`colorshift.sim.render.bands`; the whole film at part of them, through ``mi.render``, for
+Mitsuba's volpath and volpathmis) with seeds derived from
 ``render.seed`` (``numpy.random.SeedSequence``), summed in a fixed order, so the same seed gives
 the same images bit for bit, and a progress bar (tqdm, shown only when a render takes over a
 second) can report between passes. ``render.integrator = "analytic"`` instead images

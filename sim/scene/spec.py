@@ -151,8 +151,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         "(0 in pure water): there the peak holds little light.", 0.0, 0.95),
         "interreflection": Key("bool", True, "beer-lambert: one bounce of light between objects (sand lighting "
                                "a wall from below)."),
-        "passes": Key("int", 0, "Render in about this many passes (progress bar; full-transport's passes are bands of "
-                      "image rows at all of a pixel's samples); 0 = automatic.", 0, 1 << 16),
+        "passes": Key("int", 0, "Render in about this many passes (progress bar; full-transport's and beer-lambert's "
+                      "passes are bands of image rows at all of a pixel's samples, volpath's and volpathmis's "
+                      "whole-film passes at part of them); 0 = automatic.", 0, 1 << 16),
         "sampler": Key("str", "multijitter", "Mitsuba's sampler of the render's random numbers: multijitter "
                        "(stratified: the samples of a pixel are spread over strata in every dimension, each "
                        "sample still uniform, so estimates stay unbiased; Chiu, Shirley and Wang, Graphics Gems IV, 1994; docs/design.md) or "

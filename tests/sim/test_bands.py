@@ -7,19 +7,20 @@ import pytest
 from test_full_transport import _thesis
 
 
-def _renderer(*extra):
+def _renderer(*extra, integrator="full-transport"):
     from colorshift.sim.render.render import Renderer
 
-    return Renderer(_thesis("I", "camera.width=40", "camera.height=24", *extra), integrator="full-transport")
+    return Renderer(_thesis("I", "camera.width=40", "camera.height=24", *extra), integrator=integrator)
 
 
-def test_one_band_over_the_whole_film_is_mi_render_bit_for_bit():
+@pytest.mark.parametrize("integrator", ["full-transport", "beer-lambert"])
+def test_one_band_over_the_whole_film_is_mi_render_bit_for_bit(integrator):
     import drjit as dr
     import mitsuba as mi
 
     from colorshift.sim.render import bands
 
-    renderer = _renderer()
+    renderer = _renderer(integrator=integrator)
     film = np.array(mi.render(renderer.scene, spp=16, seed=dr.opaque(mi.UInt32, 7)), dtype=np.float64)[..., 1:]
     band = bands.render_band(renderer.scene, row0=0, rows=24, spp=16, seed=7) / 16
     assert band.shape == film.shape and np.array_equal(band, film)
@@ -54,18 +55,18 @@ def test_every_band_runs_the_first_bands_kernels():
     assert _kernel_hashes(renderer, row0=11, rows=5, spp=2, seed=2) != first
 
 
-def test_bands_land_on_their_rows_and_the_same_seed_gives_the_same_image():
+@pytest.mark.parametrize("integrator", ["full-transport", "beer-lambert"])
+def test_bands_land_on_their_rows_and_the_same_seed_gives_the_same_image(integrator):
     """Rendered in bands of 6, 6, 6, 6 and 1 rows (25 rows, 4 passes asked) against one pass, the
     ground-truth range of each pixel (an average over its jittered samples) agrees within the
     spread of a pixel's samples; the same map shifted by one row (a band put one row off) does
     not. Two renders with the same seed are equal bit for bit."""
     from colorshift.sim.render.passes import pass_plan
 
-    whole = _renderer("camera.height=25").render(spp=16, seed=3, progress=False)
-    renderer = _renderer("camera.height=25", "render.passes=4")
+    whole = _renderer("camera.height=25", integrator=integrator).render(spp=16, seed=3, progress=False)
+    renderer = _renderer("camera.height=25", "render.passes=4", integrator=integrator)
     plan = renderer._plan_for(16)
-    assert [p.rows for p in plan] == [6, 6, 6, 6, 1] and plan == pass_plan(40, 25, 16, 4, "full-transport",
-                                                                           "multijitter")
+    assert [p.rows for p in plan] == [6, 6, 6, 6, 1] and plan == pass_plan(40, 25, 16, 4, integrator, "multijitter")
     banded = renderer.render(spp=16, seed=3, progress=False)
     again = renderer.render(spp=16, seed=3, progress=False)
     for name in banded.linear:

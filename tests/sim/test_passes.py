@@ -8,7 +8,7 @@ from colorshift.sim.render.passes import BANDED, pass_plan, pass_shape, sampler_
 
 SIZES = ((24, 16), (40, 24), (1920, 1080), (8192, 3))
 SPPS = (1, 7, 16, 32, 35, 64, 97, 1000, 4096)
-INTEGRATORS = ("full-transport", "beer-lambert")
+INTEGRATORS = ("full-transport", "beer-lambert", "volpathmis")
 
 
 def _samples_per_pixel(plan, width, height):
@@ -32,17 +32,18 @@ def test_every_pixel_gets_exactly_spp_samples_in_counts_the_sampler_takes(integr
                 assert all(sampler_count(sampler, p.spp) == p.spp for p in plan)
 
 
-def test_a_banded_pass_takes_all_of_a_pixels_samples_and_keeps_to_its_budget():
-    assert "full-transport" in BANDED and "beer-lambert" not in BANDED
-    budget = samples_per_pass("full-transport")
-    plan = pass_plan(1920, 1080, 16, 0, "full-transport", "multijitter")
+@pytest.mark.parametrize("integrator", sorted(BANDED))
+def test_a_banded_pass_takes_all_of_a_pixels_samples_and_keeps_to_its_budget(integrator):
+    assert BANDED == {"full-transport", "beer-lambert"}
+    budget = samples_per_pass(integrator)
+    plan = pass_plan(1920, 1080, 16, 0, integrator, "multijitter")
     assert all(p.spp == 16 for p in plan) and max(p.rows * 1920 * p.spp for p in plan) <= budget
-    assert len(plan) == -(-1080 // plan[0].rows)                     # one pass per band
+    assert len(plan) == -(-1080 // plan[0].rows) > 1                 # one pass per band
     # A row of samples beyond the budget: the pixel's samples are split, one row a pass.
-    plan = pass_plan(8192, 3, 4096, 0, "full-transport", "independent")
+    plan = pass_plan(8192, 3, 4096, 0, integrator, "independent")
     assert all(p.rows == 1 for p in plan) and max(p.rows * 8192 * p.spp for p in plan) <= budget
-    # Negative control: an integrator rendered through mi.render gets whole-film passes.
-    assert all(p.rows == 1080 for p in pass_plan(1920, 1080, 16, 0, "beer-lambert", "multijitter"))
+    # Negative control: Mitsuba's own integrators render through mi.render, in whole-film passes.
+    assert all(p.rows == 1080 for p in pass_plan(1920, 1080, 16, 0, "volpathmis", "multijitter"))
 
 
 def test_the_budget_sizes_a_huge_render_without_listing_its_passes(monkeypatch):
@@ -67,9 +68,10 @@ def test_the_budget_sizes_a_huge_render_without_listing_its_passes(monkeypatch):
 
 def test_render_passes_asks_for_about_that_many():
     for passes in (1, 2, 4, 8):
-        assert len(pass_plan(40, 24, 16, passes, "beer-lambert")) == passes
-        n = len(pass_plan(40, 24, 16, passes, "full-transport"))
-        assert passes <= n <= 2 * passes, (passes, n)
+        assert len(pass_plan(40, 24, 16, passes, "volpathmis")) == passes      # whole-film passes
+        for integrator in sorted(BANDED):                                       # bands: whole rows
+            n = len(pass_plan(40, 24, 16, passes, integrator))
+            assert passes <= n <= 2 * passes, (integrator, passes, n)
 
 
 def test_the_sampler_count_formula_is_the_plugins():

@@ -144,8 +144,13 @@ def converged(*, waters=("pure", "I", "III", "3C", "9C"), width=40, height=24, s
     of hours (resolving 0.5 % in turbid water takes that on a 2-core machine) resumes where it
     was killed; the renders are made seed by seed, the two integrators alternated, so whatever
     is done is spread over both."""
-    if int(seeds) < 2 or any(int(n) < seeds for n in spp):
-        raise ValueError(f"converged: seeds must be at least 2 and at most each spp (got seeds={seeds}, spp={spp})")
+    from colorshift.errors import InputError
+
+    if int(seeds) < 2 or any(int(n) < seeds or int(n) % seeds for n in spp):
+        raise InputError(f"converged: seeds must be at least 2 and divide each spp, which are totals over the "
+                         f"seeds (got seeds={seeds}, spp={tuple(spp)})")
+    if checkpoint is not None and Path(checkpoint).exists() and not Path(checkpoint).is_dir():
+        raise InputError(f"converged: the checkpoint {checkpoint} is a file; give a folder (made if missing)")
     rows, refs = [], {}
     for water in waters:
         r = resolved_thesis(width, height, [f'water.type="{water}"', "render.max_depth=64"])
@@ -452,7 +457,12 @@ if __name__ == "__main__":  # pragma: no cover
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args()
     if a.converged:
-        converged(waters=tuple(a.converged), spp=tuple(a.spp), seeds=a.seeds, checkpoint=a.checkpoint)
+        from colorshift.errors import InputError
+
+        try:
+            converged(waters=tuple(a.converged), spp=tuple(a.spp), seeds=a.seeds, checkpoint=a.checkpoint)
+        except InputError as exc:
+            ap.exit(2, f"{ap.prog}: error: {exc}\n")
     elif a.scene_variety:
         scene_variety(**(dict(samples=3, width=48, height=27, spp=4) if a.quick else {}))
     elif a.sun_lobe:

@@ -26,3 +26,14 @@ def test_a_checkpointed_agreement_run_resumes_without_rendering_and_a_new_scene_
     assert _converged(tmp_path) == first
     with pytest.raises(AssertionError, match="rendered although"):       # control: another scene
         _converged(tmp_path, width=10)
+
+
+def test_a_checkpoint_that_is_a_file_and_seeds_that_do_not_divide_the_samples_are_refused(tmp_path):
+    from benchmarks import bench_transport
+    from colorshift.errors import InputError
+
+    (tmp_path / "a-file").write_text("")
+    with pytest.raises(InputError, match="is a file"):
+        bench_transport.converged(waters=("pure",), spp=(4, 4), seeds=2, checkpoint=tmp_path / "a-file")
+    with pytest.raises(InputError, match="divide each spp"):
+        bench_transport.converged(waters=("pure",), spp=(4, 6), seeds=4)

@@ -82,12 +82,25 @@ def _run(resolved, integrator, spp, seed, cache):
     return res, res.timings_s["render_s"]
 
 
+def _simulator_code_label() -> str:
+    """A label of the simulator's code (every file under ``sim/``) and of the Mitsuba and
+    Dr.Jit versions: a checkpointed render made by other code is not reused."""
+    import drjit as dr
+    import mitsuba as mi
+
+    from colorshift.seeds import content_label
+
+    root = Path(__file__).resolve().parents[1] / "sim"
+    parts = [f"{p.relative_to(root)}\0{p.read_text()}" for p in sorted(root.rglob("*.py"))]
+    return content_label("\0".join([mi.__version__, dr.__version__, *parts]))
+
+
 def _checkpointed_run(resolved, integrator, spp, seed, cache, checkpoint):
     """(images (n, H, W, 3), region masks of this render, render seconds) of one render, read
     from ``checkpoint`` (a folder, or None for none) when an earlier run left it there. A file
-    is named after what made it (the resolved scene, integrator, spp and seed), written
-    atomically, so a run that is killed loses at most the render in progress and a changed
-    scene never reads another's images."""
+    is named after what made it (the resolved scene, integrator, spp, seed and the simulator's
+    code), written atomically, so a run that is killed loses at most the render in progress, and
+    a changed scene or renderer never reads another's images."""
     import io
     import json
 
@@ -96,8 +109,8 @@ def _checkpointed_run(resolved, integrator, spp, seed, cache, checkpoint):
 
     path = None
     if checkpoint is not None:
-        ident = json.dumps({"spec": resolved.spec, "integrator": integrator, "spp": spp, "seed": seed},
-                           sort_keys=True, default=str)
+        ident = json.dumps({"spec": resolved.spec, "integrator": integrator, "spp": spp, "seed": seed,
+                            "code": _simulator_code_label()}, sort_keys=True, default=str)
         path = Path(checkpoint) / f"{integrator}-{spp}spp-seed{seed}-{content_label(ident)}.npz"
         if path.exists():
             with np.load(path) as f:

@@ -1,6 +1,6 @@
 """benchmarks.bench_transport.converged with a checkpoint folder: a second run reads every
-render from the folder (it renders nothing) and reports the same agreement; another scene
-reads none of the first scene's files."""
+render from the folder (it renders nothing) and reports the same agreement; another scene, or
+other simulator code, reads none of the first run's files."""
 
 import pytest
 
@@ -26,6 +26,9 @@ def test_a_checkpointed_agreement_run_resumes_without_rendering_and_a_new_scene_
     assert _converged(tmp_path) == first
     with pytest.raises(AssertionError, match="rendered although"):       # control: another scene
         _converged(tmp_path, width=10)
+    monkeypatch.setattr(bench_transport, "_simulator_code_label", lambda: "other code")
+    with pytest.raises(AssertionError, match="rendered although"):       # control: other code
+        _converged(tmp_path)
 
 
 def test_a_checkpoint_that_is_a_file_and_seeds_that_do_not_divide_the_samples_are_refused(tmp_path):

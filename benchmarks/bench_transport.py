@@ -44,6 +44,7 @@
 
 from __future__ import annotations
 
+import functools
 import statistics
 import time
 
@@ -82,6 +83,7 @@ def _run(resolved, integrator, spp, seed, cache):
     return res, res.timings_s["render_s"]
 
 
+@functools.cache
 def _simulator_code_label() -> str:
     """A label of the simulator's code (every file under ``sim/``) and of the Mitsuba and
     Dr.Jit versions: a checkpointed render made by other code is not reused."""
